@@ -27,10 +27,12 @@ pub enum TrajectoryError {
         source_name: String,
     },
     /// The header is not `t,<names...>`, or a name is empty or repeated.
-    #[error("{source_name}: line 1: {message}")]
+    #[error("{source_name}: line {line}: {message}")]
     Header {
         /// File name.
         source_name: String,
+        /// 1-based line of the header (1 for in-memory data).
+        line: usize,
         /// What is wrong.
         message: String,
     },
@@ -144,6 +146,7 @@ impl Trajectory {
         }
         check_names(&names).map_err(|message| TrajectoryError::Header {
             source_name: src(),
+            line: 1,
             message,
         })?;
         for (name, c) in names.iter().zip(&channels) {
@@ -201,12 +204,7 @@ impl Trajectory {
 
     /// A trajectory with the same times and names and new channel values.
     pub fn with_channels(&self, channels: Vec<Vec<f64>>) -> Result<Self, TrajectoryError> {
-        Self::from_columns(
-            self.times.clone(),
-            self.names.clone(),
-            channels,
-            "<memory>",
-        )
+        Self::from_columns(self.times.clone(), self.names.clone(), channels, "<memory>")
     }
 
     /// Number of waypoints `n`.
@@ -288,16 +286,15 @@ impl Trajectory {
             .map(|(i, l)| (i + 1, l.trim()))
             .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
         let Some((hline, header)) = lines.next() else {
-            return Err(TrajectoryError::Empty {
-                source_name: src(),
-            });
+            return Err(TrajectoryError::Empty { source_name: src() });
         };
         let fields: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
         if fields[0] != "t" {
             return Err(TrajectoryError::Header {
                 source_name: src(),
+                line: hline,
                 message: format!(
-                    "line {hline}: the first column must be `t` (time, s), found `{}`",
+                    "the first column must be `t` (time, s), found `{}`",
                     fields[0]
                 ),
             });
@@ -306,11 +303,13 @@ impl Trajectory {
         if names.is_empty() {
             return Err(TrajectoryError::Header {
                 source_name: src(),
+                line: hline,
                 message: "no channel columns after `t`".into(),
             });
         }
         check_names(&names).map_err(|message| TrajectoryError::Header {
             source_name: src(),
+            line: hline,
             message,
         })?;
         let m = names.len();
@@ -361,9 +360,7 @@ impl Trajectory {
             }
         }
         if times.is_empty() {
-            return Err(TrajectoryError::Empty {
-                source_name: src(),
-            });
+            return Err(TrajectoryError::Empty { source_name: src() });
         }
         Self::from_columns(times, names, channels, source_name)
     }
@@ -457,7 +454,10 @@ fn check_names(names: &[String]) -> Result<(), String> {
             return Err(format!("column {} has an empty name", i + 2));
         }
         if n == "t" {
-            return Err(format!("column {} is called `t`, which is the time column", i + 2));
+            return Err(format!(
+                "column {} is called `t`, which is the time column",
+                i + 2
+            ));
         }
         if names[..i].contains(n) {
             return Err(format!("column {} repeats the name `{n}`", i + 2));

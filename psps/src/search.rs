@@ -1,0 +1,620 @@
+//! The outer loop (Algorithm 1): ask a [`Schedule`] for a delta, make the
+//! smoothest candidate within it ([`candidate`]), ask the [`Teacher`], keep the
+//! last success, and repeat `iterations` times.
+//!
+//! The loop, the stopping rules and the observer live here; the schedule, the
+//! inner solver and the teacher are separate pieces (the argmin pattern).
+
+use serde::Serialize;
+
+use crate::cost::{Cost, FdRoughness, SplineRoughness};
+use crate::distance::{self, DistanceConfig};
+use crate::schedule::Schedule;
+use crate::smooth::{self, SmoothError, Smoothed, SmootherKind};
+use crate::teacher::{Query, Teacher, TeacherError, Verdict};
+use crate::trajectory::{Trajectory, TrajectoryError};
+
+pub use crate::feedback::Feedback;
+
+/// A configuration value out of range. `parameter` is the field's name
+/// (`delta0`, `growth`, `split`, `iterations`, `endpoint_weight`, `window_s`,
+/// `gain`, `delta_max`, `p`, `k`, `quorum`, ...), which the CLI maps to its flag.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{parameter}: {message}")]
+pub struct ConfigError {
+    /// The parameter's name.
+    pub parameter: &'static str,
+    /// What is wrong, with the value found.
+    pub message: String,
+}
+
+impl ConfigError {
+    /// An error about `parameter`.
+    pub fn new(parameter: &'static str, message: impl Into<String>) -> Self {
+        Self {
+            parameter,
+            message: message.into(),
+        }
+    }
+}
+
+/// Why the search could not finish. (A teacher that stops is not an error:
+/// see [`SearchOutcome::stopped`].)
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// A configuration value is out of range.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The schedule proposed a delta that is negative or not finite.
+    #[error("iteration {iteration}: schedule `{schedule}` proposed delta = {delta}, which is not a finite number >= 0")]
+    Schedule {
+        /// 0-based iteration.
+        iteration: usize,
+        /// The schedule's name.
+        schedule: String,
+        /// The delta proposed.
+        delta: f64,
+    },
+    /// The inner step failed.
+    #[error("smoothing with delta = {delta}: {source}")]
+    Smooth {
+        /// The delta (rad or px).
+        delta: f64,
+        /// The smoother's error.
+        source: SmoothError,
+    },
+    /// The smoother returned values that do not make a trajectory (e.g. NaN).
+    #[error("candidate for delta = {delta}: {source}")]
+    Candidate {
+        /// The delta (rad or px).
+        delta: f64,
+        /// Why the values are not a trajectory.
+        source: TrajectoryError,
+    },
+    /// The teacher failed (other than by stopping).
+    #[error("iteration {iteration} (delta = {delta}): teacher `{teacher}`: {source}")]
+    Teacher {
+        /// 0-based iteration.
+        iteration: usize,
+        /// The delta judged (rad or px).
+        delta: f64,
+        /// The teacher's name.
+        teacher: String,
+        /// The teacher's error.
+        source: TeacherError,
+    },
+}
+
+/// How the search runs. The schedule (delta0, growth, ...) is passed apart.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SearchConfig {
+    /// Number of teacher queries N (>= 1; the paper's 6). A schedule may stop earlier.
+    pub iterations: usize,
+    /// The inner step's minimizer (default: the natural cubic smoothing spline).
+    pub smoother: SmootherKind,
+    /// The weights of `D` (default: endpoint weight 1000, `w_i = 1` inside).
+    pub distance: DistanceConfig,
+    /// Reaction to failure times (default: none).
+    pub feedback: Feedback,
+}
+
+/// The paper's number of iterations.
+pub const DEFAULT_ITERATIONS: usize = 6;
+
+impl Default for SearchConfig {
+    fn default() -> Self {
+        Self {
+            iterations: DEFAULT_ITERATIONS,
+            smoother: SmootherKind::default(),
+            distance: DistanceConfig::default(),
+            feedback: Feedback::None,
+        }
+    }
+}
+
+impl SearchConfig {
+    /// Checks every field; errors name the parameter (`iterations`, ...).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.iterations == 0 {
+            return Err(ConfigError::new(
+                "iterations",
+                "must be at least 1 (each iteration is one teacher query), got 0",
+            ));
+        }
+        self.distance.validate()?;
+        self.feedback.validate()
+    }
+}
+
+/// One learning step, as the observer sees it and the history keeps it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IterationRecord {
+    /// 0-based iteration.
+    pub iteration: usize,
+    /// The delta asked (rad or px, RMS per waypoint).
+    pub delta: f64,
+    /// The candidate judged.
+    pub candidate: Trajectory,
+    /// Its spline roughness (unit²/s³, [`SplineRoughness`]).
+    pub cost: f64,
+    /// Its finite-difference roughness (unit²/s⁴, [`FdRoughness`]; the paper's number).
+    pub fd_cost: f64,
+    /// Its distance `D` to the demo with the BASE weights (unit²), so that
+    /// iterations compare even when feedback raised the weights.
+    pub distance: f64,
+    /// The budget `delta^2 n` (unit²).
+    pub budget: f64,
+    /// The smoother's multiplier (0 = the demo; infinite = the straight line).
+    pub lambda: f64,
+    /// The teacher's verdict.
+    pub verdict: Verdict,
+    /// The schedule's bracket after this verdict.
+    pub bracket: (f64, Option<f64>),
+}
+
+/// What the search found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SearchOutcome {
+    /// The last successful candidate, or the demo if none succeeded (Algorithm 1).
+    pub best: Trajectory,
+    /// The delta that made `best` (`None`: `best` is the demo).
+    pub best_delta: Option<f64>,
+    /// The schedule's final bracket `[lo, hi]` (rad or px).
+    pub bracket: (f64, Option<f64>),
+    /// Every iteration, in order.
+    pub history: Vec<IterationRecord>,
+    /// The demo's spline roughness (unit²/s³).
+    pub demo_cost: f64,
+    /// The demo's finite-difference roughness (unit²/s⁴).
+    pub demo_fd_cost: f64,
+    /// `Some(reason)` if the teacher stopped answering before the end.
+    pub stopped: Option<String>,
+}
+
+impl SearchOutcome {
+    /// The spline roughness of `best` (unit²/s³).
+    pub fn best_cost(&self) -> f64 {
+        self.best_record().map_or(self.demo_cost, |r| r.cost)
+    }
+
+    /// The finite-difference roughness of `best` (unit²/s⁴).
+    pub fn best_fd_cost(&self) -> f64 {
+        self.best_record().map_or(self.demo_fd_cost, |r| r.fd_cost)
+    }
+
+    /// The record of the last success, if any.
+    pub fn best_record(&self) -> Option<&IterationRecord> {
+        self.history.iter().rev().find(|r| r.verdict.success)
+    }
+}
+
+/// The inner step alone: the smoothest trajectory with `D <= delta^2 n`
+/// under `weights` (length n), met with equality when the constraint is
+/// active. `delta` in rad or px, finite, >= 0 (0 gives the demo).
+pub fn candidate(
+    demo: &Trajectory,
+    delta: f64,
+    weights: &[f64],
+    smoother: SmootherKind,
+) -> Result<(Trajectory, Smoothed), SearchError> {
+    if !(delta.is_finite() && delta >= 0.0) {
+        return Err(ConfigError::new(
+            "delta",
+            format!("must be a finite number >= 0 (rad or px), got {delta}"),
+        )
+        .into());
+    }
+    if weights.len() != demo.len() {
+        return Err(ConfigError::new(
+            "weights",
+            format!("{} weights for {} waypoints", weights.len(), demo.len()),
+        )
+        .into());
+    }
+    let budget = distance::budget(delta, demo.len());
+    let sm = smooth::smooth(demo.times(), demo.channels(), weights, budget, smoother)
+        .map_err(|source| SearchError::Smooth { delta, source })?;
+    let traj = demo
+        .with_channels(sm.channels.clone())
+        .map_err(|source| SearchError::Candidate { delta, source })?;
+    Ok((traj, sm))
+}
+
+/// Runs Algorithm 1: `config.iterations` queries (fewer if the schedule
+/// stops or the teacher stops), calling `observer` after each verdict.
+///
+/// The weights start as [`distance::weights`] of `config.distance` and, with
+/// temporal feedback, are raised after each verdict that carries failure
+/// times, for the rest of the search. A teacher's
+/// [`TeacherError::Stopped`] ends the search with `Ok` and
+/// [`SearchOutcome::stopped`] set; other teacher errors are errors.
+pub fn search(
+    demo: &Trajectory,
+    config: &SearchConfig,
+    schedule: &mut dyn Schedule,
+    teacher: &mut dyn Teacher,
+    observer: &mut dyn FnMut(&IterationRecord),
+) -> Result<SearchOutcome, SearchError> {
+    let smoother = config.smoother;
+    run(
+        demo,
+        config,
+        schedule,
+        teacher,
+        observer,
+        &mut |delta, w| candidate(demo, delta, w, smoother),
+        &|t| (SplineRoughness.cost(t), FdRoughness.cost(t)),
+    )
+}
+
+/// A candidate generator: `(delta, weights) -> (candidate, smoother result)`.
+type InnerStep<'a> = dyn FnMut(f64, &[f64]) -> Result<(Trajectory, Smoothed), SearchError> + 'a;
+
+/// The loop with the inner step and the cost pair `(spline, fd)` injected
+/// (tests replace both).
+fn run(
+    demo: &Trajectory,
+    config: &SearchConfig,
+    schedule: &mut dyn Schedule,
+    teacher: &mut dyn Teacher,
+    observer: &mut dyn FnMut(&IterationRecord),
+    inner: &mut InnerStep<'_>,
+    costs: &dyn Fn(&Trajectory) -> (f64, f64),
+) -> Result<SearchOutcome, SearchError> {
+    config.validate()?;
+    let base_w = distance::weights(demo.times(), &config.distance);
+    let mut w = base_w.clone();
+    let (demo_cost, demo_fd_cost) = costs(demo);
+    let mut best = demo.clone();
+    let mut best_delta = None;
+    let mut history = Vec::with_capacity(config.iterations);
+    let mut stopped = None;
+    for iteration in 0..config.iterations {
+        let Some(delta) = schedule.next_delta() else {
+            break;
+        };
+        if !(delta.is_finite() && delta >= 0.0) {
+            return Err(SearchError::Schedule {
+                iteration,
+                schedule: schedule.name(),
+                delta,
+            });
+        }
+        let (cand, sm) = inner(delta, &w)?;
+        let (cost, fd_cost) = costs(&cand);
+        let query = Query {
+            iteration,
+            delta,
+            candidate: &cand,
+            demo,
+        };
+        let verdict = match teacher.judge(&query) {
+            Ok(v) => v,
+            Err(TeacherError::Stopped(reason)) => {
+                stopped = Some(reason);
+                break;
+            }
+            Err(source) => {
+                return Err(SearchError::Teacher {
+                    iteration,
+                    delta,
+                    teacher: teacher.name(),
+                    source,
+                })
+            }
+        };
+        schedule.observe(delta, verdict.success);
+        if verdict.success {
+            best = cand.clone();
+            best_delta = Some(delta);
+        }
+        config
+            .feedback
+            .apply(&mut w, demo.times(), &verdict.failure_times);
+        let record = IterationRecord {
+            iteration,
+            delta,
+            distance: distance::distance(demo, &cand, &base_w),
+            candidate: cand,
+            cost,
+            fd_cost,
+            budget: distance::budget(delta, demo.len()),
+            lambda: sm.lambda,
+            verdict,
+            bracket: schedule.bracket(),
+        };
+        observer(&record);
+        history.push(record);
+    }
+    Ok(SearchOutcome {
+        best,
+        best_delta,
+        bracket: schedule.bracket(),
+        history,
+        demo_cost,
+        demo_fd_cost,
+        stopped,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    //! The loop's logic with a mock inner step (each channel shifted by delta,
+    //! so `D` is known in closed form) and mock costs, independent of the smoother.
+
+    use super::*;
+    use crate::schedule::PaperSchedule;
+
+    fn demo() -> Trajectory {
+        let t: Vec<f64> = (0..10).map(|i| i as f64 * 0.1).collect();
+        let a: Vec<f64> = t.iter().map(|x| x.sin()).collect();
+        let b: Vec<f64> = t.iter().map(|x| x * x).collect();
+        Trajectory::from_columns(t, vec!["a".into(), "b".into()], vec![a, b], "<test>").unwrap()
+    }
+
+    /// Shifts every value by `delta`, reports the weights it was given.
+    fn shift(
+        demo: &Trajectory,
+        seen: &mut Vec<Vec<f64>>,
+        delta: f64,
+        w: &[f64],
+    ) -> Result<(Trajectory, Smoothed), SearchError> {
+        seen.push(w.to_vec());
+        let ch: Vec<Vec<f64>> = demo
+            .channels()
+            .iter()
+            .map(|c| c.iter().map(|v| v + delta).collect())
+            .collect();
+        let t = demo.with_channels(ch.clone()).unwrap();
+        Ok((
+            t,
+            Smoothed {
+                channels: ch,
+                lambda: delta,
+                distance: 0.0,
+                active: true,
+                evaluations: 0,
+            },
+        ))
+    }
+
+    struct Threshold {
+        at: f64,
+        failure_time: Option<f64>,
+        stop_after: Option<usize>,
+        calls: usize,
+    }
+
+    impl Teacher for Threshold {
+        fn judge(&mut self, q: &Query<'_>) -> Result<Verdict, TeacherError> {
+            self.calls += 1;
+            if self.stop_after.is_some_and(|s| q.iteration >= s) {
+                return Err(TeacherError::Stopped("user quit".into()));
+            }
+            Ok(if q.delta <= self.at {
+                Verdict::success()
+            } else {
+                Verdict::failure("too far")
+                    .with_failure_times(self.failure_time.into_iter().collect())
+            })
+        }
+        fn name(&self) -> String {
+            "threshold".into()
+        }
+    }
+
+    fn threshold(at: f64) -> Threshold {
+        Threshold {
+            at,
+            failure_time: None,
+            stop_after: None,
+            calls: 0,
+        }
+    }
+
+    #[test]
+    fn paper_sequence_with_mock_inner_step() {
+        let d = demo();
+        let mut seen = Vec::new();
+        let mut sched = PaperSchedule::new(0.1, 2.0, 0.5).unwrap();
+        // 1e-9 of slack: 0.1 + 0.05 is 0.15000000000000002 in binary.
+        let mut teacher = threshold(0.15 + 1e-9);
+        let mut observed = Vec::new();
+        let out = run(
+            &d,
+            &SearchConfig::default(),
+            &mut sched,
+            &mut teacher,
+            &mut |r| observed.push(r.delta),
+            &mut |delta, w| shift(&d, &mut seen, delta, w),
+            &|t| (t.channel(0)[0], 1.0),
+        )
+        .unwrap();
+        let want = [0.1, 0.2, 0.15, 0.175, 0.1625, 0.15625];
+        assert_eq!(observed.len(), 6);
+        for (got, want) in observed.iter().zip(want) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        assert!((out.bracket.0 - 0.15).abs() < 1e-12);
+        assert!((out.bracket.1.unwrap() - 0.15625).abs() < 1e-12);
+        assert!((out.best_delta.unwrap() - 0.15).abs() < 1e-12);
+        // best is the candidate of the last success: demo shifted by 0.15.
+        assert!((out.best.channel(0)[3] - d.channel(0)[3] - 0.15).abs() < 1e-12);
+        // D with base weights: shift^2 * (2 channels) * (8 inner + 2 * 1000).
+        let r = &out.history[1];
+        let want_d = 0.2f64.powi(2) * 2.0 * (8.0 + 2000.0);
+        assert!(
+            (r.distance - want_d).abs() < 1e-9 * want_d,
+            "{}",
+            r.distance
+        );
+        assert!((r.budget - 0.04 * 10.0).abs() < 1e-12);
+        assert_eq!(r.lambda, 0.2);
+        assert_eq!(r.bracket, (0.1, Some(0.2)));
+        assert_eq!(out.history[0].bracket, (0.1, None));
+        assert_eq!(out.demo_fd_cost, 1.0);
+        assert!(out.stopped.is_none());
+        // No feedback: the weights never change.
+        assert!(seen.iter().all(|w| w == &seen[0]));
+    }
+
+    #[test]
+    fn no_success_keeps_the_demo() {
+        let d = demo();
+        let mut sched = PaperSchedule::paper(0.1).unwrap();
+        let mut teacher = threshold(0.001);
+        let out = run(
+            &d,
+            &SearchConfig::default(),
+            &mut sched,
+            &mut teacher,
+            &mut |_| {},
+            &mut |delta, w| shift(&d, &mut Vec::new(), delta, w),
+            &|_| (2.0, 3.0),
+        )
+        .unwrap();
+        assert_eq!(out.best, d);
+        assert_eq!(out.best_delta, None);
+        assert_eq!(out.best_cost(), 2.0);
+        assert_eq!(out.best_fd_cost(), 3.0);
+        let deltas: Vec<f64> = out.history.iter().map(|r| r.delta).collect();
+        assert_eq!(deltas, vec![0.1, 0.05, 0.025, 0.0125, 0.00625, 0.003125]);
+    }
+
+    #[test]
+    fn stopped_teacher_returns_history_so_far() {
+        let d = demo();
+        let mut sched = PaperSchedule::paper(0.1).unwrap();
+        let mut teacher = threshold(1.0);
+        teacher.stop_after = Some(2);
+        let out = run(
+            &d,
+            &SearchConfig::default(),
+            &mut sched,
+            &mut teacher,
+            &mut |_| {},
+            &mut |delta, w| shift(&d, &mut Vec::new(), delta, w),
+            &|_| (0.0, 0.0),
+        )
+        .unwrap();
+        assert_eq!(out.history.len(), 2);
+        assert_eq!(out.stopped.as_deref(), Some("user quit"));
+        assert_eq!(out.best_delta, Some(0.2));
+        assert_eq!(teacher.calls, 3);
+    }
+
+    #[test]
+    fn temporal_feedback_reaches_the_next_inner_step() {
+        let d = demo();
+        let mut seen = Vec::new();
+        let mut sched = PaperSchedule::paper(0.1).unwrap();
+        let mut teacher = threshold(0.0);
+        teacher.failure_time = Some(0.3);
+        let config = SearchConfig {
+            iterations: 3,
+            feedback: Feedback::Temporal {
+                window_s: 0.15,
+                gain: 10.0,
+            },
+            ..SearchConfig::default()
+        };
+        let out = run(
+            &d,
+            &config,
+            &mut sched,
+            &mut teacher,
+            &mut |_| {},
+            &mut |delta, w| shift(&d, &mut seen, delta, w),
+            &|_| (0.0, 0.0),
+        )
+        .unwrap();
+        // t = 0.2, 0.3, 0.4 lie within 0.15 s of 0.3 (t = 0.15 and 0.45 would not).
+        let mut want = distance::weights(d.times(), &DistanceConfig::default());
+        assert_eq!(seen[0], want);
+        for x in &mut want[2..=4] {
+            *x *= 10.0;
+        }
+        assert_eq!(seen[1], want);
+        for x in &mut want[2..=4] {
+            *x *= 10.0;
+        }
+        assert_eq!(seen[2], want);
+        // The recorded distance uses the base weights.
+        let base = distance::weights(d.times(), &DistanceConfig::default());
+        assert_eq!(
+            out.history[2].distance,
+            distance::distance(&d, &out.history[2].candidate, &base)
+        );
+    }
+
+    #[test]
+    fn zero_iterations_is_a_config_error() {
+        let d = demo();
+        let mut sched = PaperSchedule::paper(0.1).unwrap();
+        let mut teacher = threshold(1.0);
+        let err = search(
+            &d,
+            &SearchConfig {
+                iterations: 0,
+                ..SearchConfig::default()
+            },
+            &mut sched,
+            &mut teacher,
+            &mut |_| {},
+        )
+        .unwrap_err();
+        match err {
+            SearchError::Config(c) => assert_eq!(c.parameter, "iterations"),
+            e => panic!("{e}"),
+        }
+        assert_eq!(teacher.calls, 0);
+    }
+
+    #[test]
+    fn other_teacher_errors_are_errors() {
+        struct Broken;
+        impl Teacher for Broken {
+            fn judge(&mut self, _: &Query<'_>) -> Result<Verdict, TeacherError> {
+                Err(TeacherError::Failed(
+                    "no such candidate in the replay".into(),
+                ))
+            }
+            fn name(&self) -> String {
+                "replay".into()
+            }
+        }
+        let d = demo();
+        let mut sched = PaperSchedule::paper(0.1).unwrap();
+        let err = run(
+            &d,
+            &SearchConfig::default(),
+            &mut sched,
+            &mut Broken,
+            &mut |_| {},
+            &mut |delta, w| shift(&d, &mut Vec::new(), delta, w),
+            &|_| (0.0, 0.0),
+        )
+        .unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("iteration 0") && msg.contains("replay"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn candidate_rejects_bad_delta_and_weights() {
+        let d = demo();
+        let w = vec![1.0; d.len()];
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            match candidate(&d, bad, &w, SmootherKind::Spline) {
+                Err(SearchError::Config(c)) => assert_eq!(c.parameter, "delta"),
+                other => panic!("{other:?}"),
+            }
+        }
+        match candidate(&d, 0.1, &w[1..], SmootherKind::Spline) {
+            Err(SearchError::Config(c)) => assert_eq!(c.parameter, "weights"),
+            other => panic!("{other:?}"),
+        }
+    }
+}
