@@ -1,0 +1,683 @@
+//! `psps run`: the PSPS search on a scene with its oracle, writing a summary,
+//! the iterations, the learned trajectory and a figure.
+//!
+//! Flags are parsed raw ([`RunArgs`]), then resolved against the scene into
+//! one validated [`RunConfig`]; each task then has its own branch
+//! ([`run_feeding2d`] for `feeding-2d`; `rice-serving` is wired by its
+//! owners into [`execute`]).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+use psps::{
+    Feedback, IterationRecord, PaperSchedule, Schedule, SearchConfig, SearchOutcome, SmootherKind,
+    Teacher, Trajectory,
+};
+use psps_oracles::geometric::GeometricOracle;
+use psps_sim::feeding2d::{self, Scene2d, World2d};
+use serde::Serialize;
+
+use crate::exit::{self, bad_input, internal};
+use crate::figures;
+use crate::scene::{self, Scene};
+
+/// Which inner-step minimizer (`--smoother`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SmootherArg {
+    /// Natural cubic smoothing spline (MATLAB `spaps`, the paper's).
+    Spline,
+    /// Whittaker smoother: exact minimizer of the finite-difference roughness.
+    Discrete,
+}
+
+impl From<SmootherArg> for SmootherKind {
+    fn from(s: SmootherArg) -> Self {
+        match s {
+            SmootherArg::Spline => SmootherKind::Spline,
+            SmootherArg::Discrete => SmootherKind::Discrete,
+        }
+    }
+}
+
+/// Whether to use the teacher's failure times (`--feedback`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FeedbackArg {
+    /// Ignore them (the paper's finding: not needed).
+    None,
+    /// Raise the distance weights near each failure time (see --feedback-window, --feedback-gain).
+    Temporal,
+}
+
+/// `psps run`'s flags, as typed.
+#[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RunArgs {
+    /// Scene: a name in scenes/ (rice-serving, feeding-2d) or a path to a scene file.
+    #[arg(long, default_value = "rice-serving", value_name = "NAME|PATH")]
+    pub scene: String,
+
+    /// Demonstration file (CSV `t,<channels>` or .json) [default: the scene's bundled demo].
+    #[arg(long, value_name = "FILE", conflicts_with = "demo_seed")]
+    pub demo: Option<PathBuf>,
+
+    /// Instead of a file, draw a fresh demonstration from the scene's generator with this seed
+    /// (feeding-2d only).
+    #[arg(long, value_name = "SEED")]
+    pub demo_seed: Option<u64>,
+
+    /// Number of teacher queries N (>= 1).
+    #[arg(long, default_value_t = psps::search::DEFAULT_ITERATIONS, value_name = "N")]
+    pub iterations: usize,
+
+    /// Initial delta, the RMS deviation per waypoint of the first candidate (px for feeding-2d,
+    /// rad for rice-serving; > 0) [default: the scene's `delta0`: 5 px for feeding-2d, 0.1 rad
+    /// for rice-serving].
+    #[arg(long, value_name = "DELTA")]
+    pub delta0: Option<f64>,
+
+    /// Factor delta grows by after each success while no failure is known (> 1).
+    #[arg(long, default_value_t = psps::schedule::DEFAULT_GROWTH)]
+    pub growth: f64,
+
+    /// Where in the bracket [lo, hi] the next delta goes once a failure is known (in (0, 1); 0.5 =
+    /// bisection).
+    #[arg(long, default_value_t = psps::schedule::DEFAULT_SPLIT)]
+    pub split: f64,
+
+    /// Use the teacher's failure times to keep later candidates closer to the demo there.
+    #[arg(long, value_enum, default_value_t = FeedbackArg::None)]
+    pub feedback: FeedbackArg,
+
+    /// Temporal feedback: half-width of the window around a failure time (s, >= 0).
+    #[arg(long, default_value_t = psps::feedback::DEFAULT_WINDOW_S, value_name = "SECONDS")]
+    pub feedback_window: f64,
+
+    /// Temporal feedback: factor on the distance weights inside the window (>= 1).
+    #[arg(long, default_value_t = psps::feedback::DEFAULT_GAIN, value_name = "GAIN")]
+    pub feedback_gain: f64,
+
+    /// Inner-step minimizer.
+    #[arg(long, value_enum, default_value_t = SmootherArg::Spline)]
+    pub smoother: SmootherArg,
+
+    /// Weight of the first and last waypoint in the distance D (> 0; the paper's 1000 pins start
+    /// and end).
+    #[arg(long, default_value_t = psps::distance::DEFAULT_ENDPOINT_WEIGHT, value_name = "W")]
+    pub endpoint_weight: f64,
+
+    /// Output folder [default: out/<scene name>/].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+
+    /// rice-serving: success iff the target bowl holds at least this fraction of the demo's mass
+    /// (in (0, 1]; the paper's 50%).
+    #[arg(long, default_value_t = 0.5, value_name = "FRACTION")]
+    pub threshold: f64,
+
+    /// Judge each candidate K times with different seeds (repeated trials; success by a 50%
+    /// quorum, the success rate recorded).
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub trials: usize,
+
+    /// rice-serving: seed of the pile perturbation (0 = the settled pile as is); with --trials,
+    /// the base of the trial seeds.
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    pub seed: u64,
+
+    /// rice-serving: do not write run.rrd (the rerun recording of every rollout).
+    #[arg(long)]
+    pub no_rerun: bool,
+
+    /// rice-serving: skip the safety pre-check of the delta0 candidate (see `psps precheck`)
+    /// that otherwise runs before the first attempt and stops the run if it fails.
+    #[arg(long)]
+    pub skip_precheck: bool,
+}
+
+/// A validated run configuration (units of delta: the scene's, px or rad).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunConfig {
+    /// Teacher queries N.
+    pub iterations: usize,
+    /// Initial delta (px or rad).
+    pub delta0: f64,
+    /// Growth factor while no failure is known.
+    pub growth: f64,
+    /// Split ratio of the bracket once a failure is known.
+    pub split: f64,
+    /// Reaction to failure times.
+    pub feedback: Feedback,
+    /// Inner-step minimizer.
+    pub smoother: SmootherKind,
+    /// Weight of the first and last waypoint in D.
+    pub endpoint_weight: f64,
+}
+
+impl RunConfig {
+    /// The search configuration.
+    pub fn search_config(&self) -> SearchConfig {
+        SearchConfig {
+            iterations: self.iterations,
+            smoother: self.smoother,
+            distance: psps::DistanceConfig {
+                endpoint_weight: self.endpoint_weight,
+                ..psps::DistanceConfig::default()
+            },
+            feedback: self.feedback,
+        }
+    }
+
+    /// The paper's schedule with these parameters.
+    pub fn schedule(&self) -> Result<PaperSchedule> {
+        PaperSchedule::new(self.delta0, self.growth, self.split).map_err(flag_error)
+    }
+}
+
+/// The flag a psps configuration parameter comes from.
+pub fn flag_of(parameter: &str) -> String {
+    match parameter {
+        "endpoint_weight" => "--endpoint-weight".into(),
+        "window_s" => "--feedback-window".into(),
+        "gain" => "--feedback-gain".into(),
+        p => format!("--{}", p.replace('_', "-")),
+    }
+}
+
+/// A psps `ConfigError` as bad input naming the flag.
+pub fn flag_error(e: psps::ConfigError) -> anyhow::Error {
+    bad_input(format!("{}: {}", flag_of(e.parameter), e.message))
+}
+
+/// Resolves the flags against the scene's defaults and validates them; errors name the flag.
+pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
+    let feedback = match args.feedback {
+        FeedbackArg::None => Feedback::None,
+        FeedbackArg::Temporal => Feedback::Temporal {
+            window_s: args.feedback_window,
+            gain: args.feedback_gain,
+        },
+    };
+    let cfg = RunConfig {
+        iterations: args.iterations,
+        delta0: args.delta0.unwrap_or_else(|| scene.delta0()),
+        growth: args.growth,
+        split: args.split,
+        feedback,
+        smoother: args.smoother.into(),
+        endpoint_weight: args.endpoint_weight,
+    };
+    cfg.search_config().validate().map_err(flag_error)?;
+    cfg.schedule()?;
+    if !(args.threshold > 0.0 && args.threshold <= 1.0) {
+        return Err(bad_input(format!(
+            "--threshold: expected a fraction in (0, 1], found {}",
+            args.threshold
+        )));
+    }
+    if args.trials == 0 {
+        return Err(bad_input("--trials: expected a whole number >= 1, found 0"));
+    }
+    // Checked even when feedback is off, so a typo does not wait for --feedback temporal.
+    Feedback::Temporal {
+        window_s: args.feedback_window,
+        gain: args.feedback_gain,
+    }
+    .validate()
+    .map_err(flag_error)?;
+    Ok(cfg)
+}
+
+/// `psps run`.
+pub fn execute(args: &RunArgs) -> Result<u8> {
+    let loc = scene::locate(&args.scene)?;
+    let scene = scene::load(&loc)?;
+    let cfg = resolve(args, &scene)?;
+    match &scene {
+        Scene::Feeding2d(s) => execute_feeding2d(args, &loc, s, &cfg),
+        Scene::RiceServing { .. } => crate::run_rice::execute(
+            args,
+            &loc,
+            &cfg,
+            &crate::run_rice::RiceOptions {
+                threshold: args.threshold,
+                trials: args.trials,
+                seed: args.seed,
+                rerun: !args.no_rerun,
+                skip_precheck: args.skip_precheck,
+            },
+        ),
+    }
+}
+
+/// Where a demonstration came from.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum DemoSource {
+    /// Read from a file.
+    File {
+        /// The path as given.
+        path: String,
+    },
+    /// Drawn by the scene's generator.
+    Generated {
+        /// The seed.
+        seed: u64,
+    },
+}
+
+impl DemoSource {
+    fn describe(&self) -> String {
+        match self {
+            DemoSource::File { path } => path.clone(),
+            DemoSource::Generated { seed } => format!("generated (seed {seed})"),
+        }
+    }
+}
+
+/// Reads (or draws) the demonstration of a 2D run and checks its channels.
+pub fn load_demo_2d(args: &RunArgs, scene: &Scene2d) -> Result<(Trajectory, DemoSource)> {
+    let (demo, source) = if let Some(seed) = args.demo_seed {
+        (
+            feeding2d::generate_demo(scene, seed),
+            DemoSource::Generated { seed },
+        )
+    } else {
+        let path = match (&args.demo, &scene.demo) {
+            (Some(p), _) => p.clone(),
+            (None, Some(p)) => p.clone(),
+            (None, None) => {
+                return Err(bad_input(format!(
+                    "{}: the scene has no `demo`; give one with --demo FILE or --demo-seed SEED",
+                    scene.source
+                )))
+            }
+        };
+        let shown = path.display().to_string();
+        (Trajectory::read(&path)?, DemoSource::File { path: shown })
+    };
+    World2d::xy(&demo).map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
+    Ok((demo, source))
+}
+
+/// Runs the search on the 2D task with the geometric oracle; `observer` sees
+/// each iteration as it is judged. For reuse by sweeps.
+pub fn run_feeding2d(
+    scene: &Scene2d,
+    demo: &Trajectory,
+    cfg: &RunConfig,
+    observer: &mut dyn FnMut(&IterationRecord),
+) -> Result<SearchOutcome> {
+    let mut schedule = cfg.schedule()?;
+    let mut teacher = GeometricOracle::new(scene.world.clone());
+    let outcome = psps::search(
+        demo,
+        &cfg.search_config(),
+        &mut schedule,
+        &mut teacher,
+        observer,
+    )?;
+    Ok(outcome)
+}
+
+/// One iteration in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct IterationSummary {
+    /// 0-based iteration.
+    pub iteration: usize,
+    /// Delta asked (px or rad).
+    pub delta: f64,
+    /// The teacher's verdict.
+    pub success: bool,
+    /// Its reason.
+    pub reason: String,
+    /// Spline roughness of the candidate (unit²/s³).
+    pub cost: f64,
+    /// Finite-difference roughness (unit²/s⁴).
+    pub fd_cost: f64,
+    /// Distance D to the demo with the base weights (unit²).
+    pub distance: f64,
+    /// Budget delta² n (unit²).
+    pub budget: f64,
+    /// Smoothing multiplier (null = infinite: the straight line).
+    pub lambda: f64,
+    /// Failure times the teacher reported (s).
+    pub failure_times: Vec<f64>,
+    /// The teacher's measurements.
+    pub measurements: std::collections::BTreeMap<String, f64>,
+    /// The bracket after this verdict.
+    pub bracket: (f64, Option<f64>),
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scene name (file stem).
+    pub scene: String,
+    /// Scene kind.
+    pub kind: String,
+    /// The scene file.
+    pub scene_file: String,
+    /// The demonstration's source.
+    pub demo: DemoSource,
+    /// Its content hash.
+    pub demo_hash: String,
+    /// Waypoints n.
+    pub n: usize,
+    /// Channel names.
+    pub channels: Vec<String>,
+    /// Unit of delta and the channels.
+    pub unit: String,
+    /// The teacher's name.
+    pub teacher: String,
+    /// The schedule's description.
+    pub schedule: String,
+    /// Deltas asked, in order.
+    pub deltas: Vec<f64>,
+    /// Verdicts, in order.
+    pub successes: Vec<bool>,
+    /// Final bracket [lo, hi] (hi null if no failure).
+    pub bracket: (f64, Option<f64>),
+    /// Delta of the learned trajectory (null: the demo).
+    pub best_delta: Option<f64>,
+    /// Demo finite-difference roughness (unit²/s⁴; the paper's measure).
+    pub demo_cost: f64,
+    /// Learned finite-difference roughness (unit²/s⁴).
+    pub learned_cost: f64,
+    /// demo_cost / learned_cost (null if learned_cost is 0).
+    pub cost_ratio: Option<f64>,
+    /// Demo spline roughness (unit²/s³).
+    pub demo_spline_cost: f64,
+    /// Learned spline roughness (unit²/s³).
+    pub learned_spline_cost: f64,
+    /// demo_spline_cost / learned_spline_cost (null if 0).
+    pub spline_cost_ratio: Option<f64>,
+    /// Content hash of the learned trajectory.
+    pub learned_hash: String,
+    /// `Some(reason)` if the teacher stopped early.
+    pub stopped: Option<String>,
+    /// Per iteration.
+    pub iterations: Vec<IterationSummary>,
+    /// The resolved configuration.
+    pub config: RunConfig,
+    /// Wall time of the search (s; the only field that varies between identical runs).
+    pub wall_time_s: f64,
+}
+
+fn ratio(a: f64, b: f64) -> Option<f64> {
+    (b > 0.0 && (a / b).is_finite()).then(|| a / b)
+}
+
+/// Builds the summary of a finished run.
+#[allow(clippy::too_many_arguments)]
+pub fn summarize(
+    scene_name: &str,
+    kind: &str,
+    scene_file: &Path,
+    demo: &Trajectory,
+    source: DemoSource,
+    unit: &str,
+    teacher: &str,
+    cfg: &RunConfig,
+    outcome: &SearchOutcome,
+    wall_time_s: f64,
+) -> Summary {
+    let schedule = cfg.schedule().map(|s| s.name()).unwrap_or_default();
+    let h = &outcome.history;
+    Summary {
+        scene: scene_name.to_string(),
+        kind: kind.to_string(),
+        scene_file: scene_file.display().to_string(),
+        demo: source,
+        demo_hash: demo.content_hash(),
+        n: demo.len(),
+        channels: demo.names().to_vec(),
+        unit: unit.to_string(),
+        teacher: teacher.to_string(),
+        schedule,
+        deltas: h.iter().map(|r| r.delta).collect(),
+        successes: h.iter().map(|r| r.verdict.success).collect(),
+        bracket: outcome.bracket,
+        best_delta: outcome.best_delta,
+        demo_cost: outcome.demo_fd_cost,
+        learned_cost: outcome.best_fd_cost(),
+        cost_ratio: ratio(outcome.demo_fd_cost, outcome.best_fd_cost()),
+        demo_spline_cost: outcome.demo_cost,
+        learned_spline_cost: outcome.best_cost(),
+        spline_cost_ratio: ratio(outcome.demo_cost, outcome.best_cost()),
+        learned_hash: outcome.best.content_hash(),
+        stopped: outcome.stopped.clone(),
+        iterations: h
+            .iter()
+            .map(|r| IterationSummary {
+                iteration: r.iteration,
+                delta: r.delta,
+                success: r.verdict.success,
+                reason: r.verdict.reason.clone(),
+                cost: r.cost,
+                fd_cost: r.fd_cost,
+                distance: r.distance,
+                budget: r.budget,
+                lambda: r.lambda,
+                failure_times: r.verdict.failure_times.clone(),
+                measurements: r.verdict.measurements.clone(),
+                bracket: r.bracket,
+            })
+            .collect(),
+        config: *cfg,
+        wall_time_s,
+    }
+}
+
+/// One row of `iterations.csv`.
+#[derive(Serialize)]
+struct CsvRow<'a> {
+    iteration: usize,
+    delta: f64,
+    success: bool,
+    cost: f64,
+    fd_cost: f64,
+    distance: f64,
+    budget: f64,
+    lambda: f64,
+    first_failure_time_s: Option<f64>,
+    reason: &'a str,
+}
+
+/// Writes `summary.json`, `iterations.csv` and `learned.csv` into `dir`.
+pub fn write_records(dir: &Path, summary: &Summary, outcome: &SearchOutcome) -> Result<()> {
+    let p = dir.join("summary.json");
+    let text = serde_json::to_string_pretty(summary)
+        .map_err(|e| internal("serializing summary.json", e))?;
+    std::fs::write(&p, text + "\n").map_err(|e| internal(format!("writing {}", p.display()), e))?;
+
+    let p = dir.join("iterations.csv");
+    let write_csv = || -> Result<()> {
+        let mut w = csv::Writer::from_path(&p)?;
+        for r in &outcome.history {
+            w.serialize(CsvRow {
+                iteration: r.iteration,
+                delta: r.delta,
+                success: r.verdict.success,
+                cost: r.cost,
+                fd_cost: r.fd_cost,
+                distance: r.distance,
+                budget: r.budget,
+                lambda: r.lambda,
+                first_failure_time_s: r.verdict.failure_times.first().copied(),
+                reason: &r.verdict.reason,
+            })?;
+        }
+        w.flush()?;
+        Ok(())
+    };
+    write_csv().map_err(|e| internal(format!("writing {}", p.display()), e))?;
+
+    let p = dir.join("learned.csv");
+    outcome
+        .best
+        .write_csv(&p)
+        .map_err(|e| internal(format!("writing {}", p.display()), e))?;
+    Ok(())
+}
+
+/// Creates the output folder; failure is bad input (the folder named by --out).
+pub fn create_out_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        bad_input(format!(
+            "--out {}: cannot create the folder: {e}",
+            dir.display()
+        ))
+    })
+}
+
+fn execute_feeding2d(
+    args: &RunArgs,
+    loc: &scene::Located,
+    scene: &Scene2d,
+    cfg: &RunConfig,
+) -> Result<u8> {
+    let (demo, source) = load_demo_2d(args, scene)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&loc.name));
+    create_out_dir(&out)?;
+
+    let oracle = GeometricOracle::new(scene.world.clone());
+    println!(
+        "psps run: scene {} ({}), demo {} ({} waypoints, {:.2} s)",
+        loc.name,
+        loc.path.display(),
+        source.describe(),
+        demo.len(),
+        demo.duration()
+    );
+    println!(
+        "  schedule delta0 = {} px, growth {}, split {}; {} iterations; smoother {}; feedback {}; endpoint weight {}",
+        figures::fmt_delta(cfg.delta0),
+        cfg.growth,
+        cfg.split,
+        cfg.iterations,
+        match cfg.smoother {
+            SmootherKind::Spline => "spline",
+            SmootherKind::Discrete => "discrete",
+        },
+        match cfg.feedback {
+            Feedback::None => "none".to_string(),
+            Feedback::Temporal { window_s, gain } => format!("temporal (window {window_s} s, gain {gain})"),
+        },
+        cfg.endpoint_weight
+    );
+    let demo_verdict = oracle
+        .verdict(&demo)
+        .map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
+    if demo_verdict.success {
+        println!("  demo: success: {}", demo_verdict.reason);
+    } else {
+        eprintln!(
+            "warning: the demonstration itself fails the task: {}",
+            demo_verdict.reason
+        );
+    }
+
+    let start = Instant::now();
+    let n = cfg.iterations;
+    let mut observer = |r: &IterationRecord| {
+        println!(
+            "  iter {}/{}  delta = {:>9} px  {:<7}  cost {:.4e}  fd {:.4e}  D = {:.4e}  {:>7.3} s  {}",
+            r.iteration + 1,
+            n,
+            figures::fmt_delta(r.delta),
+            if r.verdict.success { "success" } else { "FAILURE" },
+            r.cost,
+            r.fd_cost,
+            r.distance,
+            start.elapsed().as_secs_f64(),
+            r.verdict.reason
+        );
+    };
+    let outcome = run_feeding2d(scene, &demo, cfg, &mut observer)?;
+    let wall = start.elapsed().as_secs_f64();
+
+    let summary = summarize(
+        &loc.name,
+        feeding2d::KIND,
+        &loc.path,
+        &demo,
+        source,
+        "px",
+        &oracle.name(),
+        cfg,
+        &outcome,
+        wall,
+    );
+    write_records(&out, &summary, &outcome)?;
+
+    let xy = |t: &Trajectory| World2d::xy(t).map_err(|e| internal("drawing the figure", e));
+    let attempts = outcome
+        .history
+        .iter()
+        .map(|r| {
+            Ok(figures::Attempt {
+                delta: r.delta,
+                path: xy(&r.candidate)?,
+                success: r.verdict.success,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let demo_xy = xy(&demo)?;
+    let learned_xy = xy(&outcome.best)?;
+    let fig = figures::Fig3 {
+        world: &scene.world,
+        demo: &demo_xy,
+        attempts: &attempts,
+        learned: &learned_xy,
+        learned_delta: outcome.best_delta.unwrap_or(0.0),
+        title: format!(
+            "PSPS on {}: {} attempts from δ₀ = {} px, bracket [{}, {}] px",
+            loc.name,
+            attempts.len(),
+            figures::fmt_delta(cfg.delta0),
+            figures::fmt_delta(outcome.bracket.0),
+            outcome
+                .bracket
+                .1
+                .map_or("?".to_string(), figures::fmt_delta)
+        ),
+    };
+    let (png, svg) = (out.join("fig3.png"), out.join("fig3.svg"));
+    figures::write_fig3(&fig, &png, &svg).map_err(|e| internal("writing the figure", e))?;
+
+    match outcome.best_delta {
+        Some(d) => println!(
+            "learned: delta = {} px, bracket [{}, {}] px",
+            figures::fmt_delta(d),
+            figures::fmt_delta(outcome.bracket.0),
+            outcome
+                .bracket
+                .1
+                .map_or("unknown".to_string(), figures::fmt_delta)
+        ),
+        None => println!("learned: no candidate succeeded; the learned trajectory is the demo"),
+    }
+    println!(
+        "  fd roughness {:.4e} -> {:.4e} px²/s⁴ (ratio {}), spline roughness {:.4e} -> {:.4e} px²/s³ (ratio {})",
+        summary.demo_cost,
+        summary.learned_cost,
+        summary.cost_ratio.map_or("inf".into(), |r| format!("{r:.1}")),
+        summary.demo_spline_cost,
+        summary.learned_spline_cost,
+        summary.spline_cost_ratio.map_or("inf".into(), |r| format!("{r:.1}")),
+    );
+    if let Some(s) = &outcome.stopped {
+        println!("  the teacher stopped early: {s}");
+    }
+    println!(
+        "  wrote {}/{{summary.json, iterations.csv, learned.csv, fig3.png, fig3.svg}} in {:.2} s",
+        out.display(),
+        wall
+    );
+    Ok(exit::OK)
+}

@@ -1,0 +1,10 @@
+//! End-to-end tests of the `psps` binary: one integration-test binary
+//! (`autotests = false`), a small harness in `util.rs`, one module per topic.
+
+mod bridge;
+mod util;
+
+mod bad_input;
+mod demo_2d;
+mod run_feeding2d;
+mod smooth_cmd;

@@ -1,0 +1,258 @@
+//! `psps run --scene feeding-2d`: the paper's 2D experiment end to end.
+
+use serde_json::Value;
+
+use crate::util::{fd_roughness, psps, read_csv, tmp};
+
+fn summary(dir: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn default_run_writes_consistent_outputs() {
+    let cwd = tmp();
+    let out = cwd.path().join("out");
+    let o = psps(
+        cwd.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}\n{}", o.stdout, o.stderr);
+    assert_eq!(
+        o.stdout
+            .lines()
+            .filter(|l| l.trim_start().starts_with("iter "))
+            .count(),
+        6,
+        "{}",
+        o.stdout
+    );
+
+    let s = summary(&out);
+    for key in [
+        "scene",
+        "deltas",
+        "successes",
+        "bracket",
+        "demo_cost",
+        "learned_cost",
+        "cost_ratio",
+        "demo_spline_cost",
+        "learned_spline_cost",
+        "spline_cost_ratio",
+        "iterations",
+        "wall_time_s",
+        "config",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks `{key}`");
+    }
+    assert_eq!(s["scene"], "feeding-2d");
+    let deltas: Vec<f64> = s["deltas"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let successes: Vec<bool> = s["successes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_bool().unwrap())
+        .collect();
+    assert_eq!(deltas.len(), 6);
+    assert_eq!(deltas[0], 5.0, "delta0 comes from the scene file");
+    assert!(successes[0], "delta0 = 5 px must succeed");
+    assert!(
+        successes.iter().any(|s| !s),
+        "the default run should show failures too: {successes:?}"
+    );
+    // The bundled demo's run, as documented: doubling to the first failure at 40 px
+    // (a cut corner over the left bowl's right wall), then bisecting down to [20, 25].
+    assert_eq!(deltas, [5.0, 10.0, 20.0, 40.0, 30.0, 25.0]);
+    assert_eq!(successes, [true, true, true, false, false, false]);
+    assert!(s["iterations"][3]["reason"]
+        .as_str()
+        .unwrap()
+        .starts_with("crossed the left bowl's right wall"));
+
+    // Algorithm 1 from the verdicts: double until the first failure, then bisect.
+    let (mut lo, mut hi, mut d) = (0.0, None::<f64>, 5.0);
+    for (i, &ok) in successes.iter().enumerate() {
+        assert_eq!(deltas[i], d, "iteration {i}");
+        if ok {
+            lo = d
+        } else {
+            hi = Some(d)
+        }
+        d = match hi {
+            Some(h) => (lo + h) / 2.0,
+            None => d * 2.0,
+        };
+    }
+    assert_eq!(s["bracket"][0].as_f64().unwrap(), lo);
+    assert_eq!(s["bracket"][1].as_f64(), hi);
+
+    // Costs: the demo's and the learned trajectory's FD roughness, recomputed here from the CSVs.
+    let (names, demo) = read_csv(&crate::util::bundled_demo());
+    assert_eq!(names, ["t", "x", "y"]);
+    let (_, learned) = read_csv(&out.join("learned.csv"));
+    assert_eq!(learned[0].len(), 544);
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    let demo_cost = s["demo_cost"].as_f64().unwrap();
+    let learned_cost = s["learned_cost"].as_f64().unwrap();
+    assert!(
+        rel(demo_cost, fd_roughness(&demo)) < 1e-9,
+        "{demo_cost} vs {}",
+        fd_roughness(&demo)
+    );
+    assert!(rel(learned_cost, fd_roughness(&learned)) < 1e-9);
+    let ratio = s["cost_ratio"].as_f64().unwrap();
+    assert!(rel(ratio, demo_cost / learned_cost) < 1e-12);
+    assert!(ratio > 1.0, "learned must be smoother: ratio {ratio}");
+    assert!(s["spline_cost_ratio"].as_f64().unwrap() > 1.0);
+    // The learned trajectory keeps the pinned end points.
+    assert!(
+        (learned[1][0] - demo[1][0]).abs() < 0.5 && (learned[2][543] - demo[2][543]).abs() < 0.5
+    );
+
+    // iterations.csv agrees with the summary.
+    let text = std::fs::read_to_string(out.join("iterations.csv")).unwrap();
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = rdr.headers().unwrap().iter().map(String::from).collect();
+    for col in [
+        "iteration",
+        "delta",
+        "success",
+        "cost",
+        "fd_cost",
+        "distance",
+        "reason",
+    ] {
+        assert!(
+            header.iter().any(|h| h == col),
+            "iterations.csv lacks `{col}`: {header:?}"
+        );
+    }
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 6);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[col("delta")].parse::<f64>().unwrap(), deltas[i]);
+        assert_eq!(r[col("success")].parse::<bool>().unwrap(), successes[i]);
+        let it = &s["iterations"][i];
+        assert_eq!(
+            r[col("fd_cost")].parse::<f64>().unwrap(),
+            it["fd_cost"].as_f64().unwrap()
+        );
+        // The candidate spends its whole budget delta² n (the constraint is active).
+        let dist = r[col("distance")].parse::<f64>().unwrap();
+        assert!(
+            rel(dist, deltas[i] * deltas[i] * 544.0) < 1e-6,
+            "iteration {i}: D = {dist}"
+        );
+        assert!(!r[col("reason")].is_empty());
+    }
+
+    // Figures.
+    let png = std::fs::read(out.join("fig3.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        png.len() > 20_000,
+        "a map with lines and text: {} bytes",
+        png.len()
+    );
+    let svg = std::fs::read_to_string(out.join("fig3.svg")).unwrap();
+    assert!(svg.trim_start().starts_with("<svg") || svg.trim_start().starts_with("<?xml"));
+    assert!(svg.trim_end().ends_with("</svg>"));
+    assert!(
+        svg.contains("demonstration") && svg.contains("failed attempt") && svg.contains("learned")
+    );
+
+    // The learned trajectory passes the oracle on its own.
+    let j = psps(
+        cwd.path(),
+        &[
+            "judge",
+            "--scene",
+            "feeding-2d",
+            "--trajectory",
+            out.join("learned.csv").to_str().unwrap(),
+        ],
+    );
+    assert_eq!(j.code, 0, "{}{}", j.stdout, j.stderr);
+}
+
+#[test]
+fn same_seed_same_summary() {
+    let cwd = tmp();
+    let mut summaries = Vec::new();
+    for k in 0..2 {
+        let dir = cwd.path().join(format!("run{k}"));
+        let o = psps(
+            cwd.path(),
+            &[
+                "run",
+                "--scene",
+                "feeding-2d",
+                "--demo-seed",
+                "17",
+                "--out",
+                dir.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        let mut s = summary(&dir);
+        assert!(s["wall_time_s"].as_f64().unwrap() > 0.0);
+        s.as_object_mut().unwrap().remove("wall_time_s");
+        summaries.push(s);
+        assert_eq!(summaries[0]["demo"]["seed"], 17);
+    }
+    assert_eq!(summaries[0], summaries[1]);
+    let other = cwd.path().join("other");
+    let o = psps(
+        cwd.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--demo-seed",
+            "18",
+            "--out",
+            other.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_ne!(summary(&other)["demo_hash"], summaries[0]["demo_hash"]);
+}
+
+#[test]
+fn temporal_feedback_and_discrete_smoother_run() {
+    let cwd = tmp();
+    let dir = cwd.path().join("fb");
+    let o = psps(
+        cwd.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--feedback",
+            "temporal",
+            "--smoother",
+            "discrete",
+            "--iterations",
+            "4",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let s = summary(&dir);
+    assert_eq!(s["config"]["feedback"]["kind"], "temporal");
+    assert_eq!(s["config"]["smoother"], "discrete");
+    assert_eq!(s["deltas"].as_array().unwrap().len(), 4);
+}

@@ -1,0 +1,103 @@
+//! Running the `psps` binary and reading what it wrote.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// What a run of the binary produced.
+#[derive(Debug)]
+pub struct Output {
+    /// Exit code (-1 if killed by a signal).
+    pub code: i32,
+    /// Standard output.
+    pub stdout: String,
+    /// Standard error.
+    pub stderr: String,
+}
+
+/// Runs `psps ARGS` in `cwd`.
+pub fn psps(cwd: &Path, args: &[&str]) -> Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_psps"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the psps binary runs");
+    Output {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The bundled 2D demonstration.
+pub fn bundled_demo() -> PathBuf {
+    repo().join("assets/demos/feeding-2d.csv")
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A fresh temporary directory.
+pub fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+/// Asserts exit code 2, no panic, and every needle in stderr.
+pub fn assert_bad_input(out: &Output, needles: &[&str]) {
+    assert_eq!(
+        out.code, 2,
+        "expected exit 2 (bad input)\nstdout: {}\nstderr: {}",
+        out.stdout, out.stderr
+    );
+    assert!(!out.stderr.contains("panicked"), "{}", out.stderr);
+    for n in needles {
+        assert!(
+            out.stderr.contains(n),
+            "stderr should mention {n:?}:\n{}",
+            out.stderr
+        );
+    }
+}
+
+/// Reads a `t,<channels>` CSV into (header names, columns).
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols = vec![Vec::new(); names.len()];
+    for l in lines {
+        for (c, v) in cols.iter_mut().zip(l.split(',')) {
+            c.push(v.parse::<f64>().unwrap());
+        }
+    }
+    (names, cols)
+}
+
+/// Finite-difference roughness, written out independently of the psps crate:
+/// the sum over channels and interior waypoints of the squared second divided
+/// difference `2 ((q[i+1]-q[i])/h[i] - (q[i]-q[i-1])/h[i-1]) / (h[i-1]+h[i])`.
+pub fn fd_roughness(cols: &[Vec<f64>]) -> f64 {
+    let t = &cols[0];
+    cols[1..]
+        .iter()
+        .map(|q| {
+            (1..t.len() - 1)
+                .map(|i| {
+                    let (h0, h1) = (t[i] - t[i - 1], t[i + 1] - t[i]);
+                    let d = 2.0 * ((q[i + 1] - q[i]) / h1 - (q[i] - q[i - 1]) / h0) / (h0 + h1);
+                    d * d
+                })
+                .sum::<f64>()
+        })
+        .sum()
+}
