@@ -1,0 +1,256 @@
+//! Rollout speed of the rice-serving scene on one thread: realtime factor
+//! (sim s per wall s), ms per step and µs per grain-step, per phase; the
+//! cost of settling vs restoring the settled pile; and (with `--bias`) the
+//! delivered mass with and without the speed-ups, on the same seeds.
+//!
+//! `cargo bench -p psps-sim --bench rollout [-- --bias [--seeds N]] [-- --scene PATH]`
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use psps_sim::rice::{
+    rollout, rollout_spoon_path, RiceScene, RolloutOptions, RolloutRecord, SceneConfig, SpoonPath,
+};
+
+fn phases(rec: &RolloutRecord, cuts: &[(f64, &str)], n: usize, rate: f64) {
+    let s = &rec.samples;
+    let mut prev_t = 0.0;
+    let mut prev_w = 0.0;
+    let mut k = 0;
+    let mut line = String::new();
+    for (i, (end, name)) in cuts.iter().enumerate() {
+        while k < s.t.len() && s.t[k] <= *end + 1e-9 {
+            k += 1;
+        }
+        if k == 0 {
+            continue;
+        }
+        let (t, w) = (s.t[k - 1], s.wall_s[k - 1]);
+        let steps = ((t - prev_t) * rate).round().max(1.0);
+        let ms = (w - prev_w) / steps * 1e3;
+        let dynamic = s.dynamic_grains[k - 1];
+        line += &format!(
+            "  {name:<7} {:5.2}-{:5.2} s: {:6.3} ms/step {:6.3} us/grain-step ({} dynamic at end)\n",
+            prev_t,
+            t,
+            ms,
+            ms * 1e3 / n as f64,
+            dynamic
+        );
+        prev_t = t;
+        prev_w = w;
+        let _ = i;
+    }
+    print!("{line}");
+}
+
+fn report(label: &str, rec: &RolloutRecord, cuts: &[(f64, &str)], rate: f64) {
+    let s = rec.summary();
+    println!(
+        "{label}: sim {:.2} s ({:.2} trajectory + {:.2} settle), wall {:.3} s => realtime x{:.2}; physics {:.3} s, bookkeeping {:.3} s, restore {:.4} s",
+        rec.sim_time_s,
+        rec.trajectory_time_s,
+        rec.final_state.settle_time_s,
+        rec.wall_time_s,
+        rec.sim_time_s / rec.wall_time_s,
+        rec.timings.physics_s,
+        rec.timings.bookkeeping_s,
+        rec.timings.restore_s
+    );
+    println!(
+        "  masses: target {:.2} g (scale {:.2} g), spoon {:.2} g, source {:.2} g, spilled {:.2} g, lost {} grains; settled {}, valid {}",
+        s.target_mass_g, s.scale_target_g, s.spoon_mass_g, s.source_mass_g, s.spilled_mass_g, s.lost_particles, s.settled, s.valid
+    );
+    phases(rec, cuts, rec.particles, rate);
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let bias = args.iter().any(|a| a == "--bias");
+    let seeds: u64 = args
+        .iter()
+        .position(|a| a == "--seeds")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(4);
+    let scene_path: PathBuf = args
+        .iter()
+        .position(|a| a == "--scene")
+        .and_then(|i| args.get(i + 1))
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml")
+        });
+    let mut cfg = SceneConfig::from_file(&scene_path).expect("scene");
+    let arg = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    if let Some(v) = arg("--rate") {
+        cfg.physics.rate_hz = v.parse().unwrap();
+    }
+    if let Some(v) = arg("--iters") {
+        cfg.physics.solver_iterations = v.parse().unwrap();
+    }
+    if let Some(v) = arg("--stab") {
+        cfg.physics.stabilization_iterations = v.parse().unwrap();
+    }
+    if let Some(v) = arg("--pred") {
+        cfg.physics.prediction_distance = v.parse().unwrap();
+    }
+    if let Some(v) = arg("--count") {
+        cfg.particles.count = v.parse().unwrap();
+    }
+    if let Some(v) = arg("--freeze") {
+        cfg.freeze.enabled = v == "on";
+    }
+    let path_only = args.iter().any(|a| a == "--path-only");
+    let demo_only = args.iter().any(|a| a == "--demo-only");
+    if let Some(v) = arg("--sleep") {
+        cfg.physics.sleep_speed = v.parse().unwrap();
+    }
+    if let Some(v) = arg("--wake") {
+        cfg.freeze.wake_speed = v.parse().unwrap();
+    }
+    if let Some(v) = arg("--margin") {
+        cfg.freeze.robot_margin = v.parse().unwrap();
+    }
+    let freezes: Vec<bool> = match arg("--freeze") {
+        Some(v) => vec![v == "on"],
+        None => vec![false, true],
+    };
+    let full = RiceScene::from_config(cfg.clone(), &scene_path);
+    let scene = match &full {
+        Ok(s) => s.clone(),
+        Err(e) => {
+            println!("(no robot: {e}; spoon-only rollouts)");
+            RiceScene::spoon_only(cfg.clone(), &scene_path).unwrap()
+        }
+    };
+    let rate = cfg.physics.rate_hz;
+    println!(
+        "scene {}: {} grains of {} mm ({}), {} Hz, {} solver iterations, length_unit {}, freeze {}",
+        scene_path.display(),
+        cfg.particles.count,
+        cfg.food().radius * 1e3,
+        cfg.food,
+        rate,
+        cfg.physics.solver_iterations,
+        cfg.physics.length_unit,
+        cfg.freeze.enabled
+    );
+    let t = Instant::now();
+    let settled = scene.settle(0);
+    let settle_wall = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let copy = settled.clone();
+    let clone_wall = t.elapsed().as_secs_f64();
+    drop(copy);
+    println!(
+        "settle: {:.2} s sim in {:.3} s wall (settled {}); cloning the settled pile: {:.5} s",
+        settled.report.sim_time_s, settle_wall, settled.report.settled, clone_wall
+    );
+    let path = SpoonPath::scoop_and_dump(&settled);
+    let cuts = [
+        (1.2, "plunge"),
+        (3.4, "scoop"),
+        (4.6, "lift"),
+        (6.6, "carry"),
+        (9.0, "dump"),
+        (1e9, "settle"),
+    ];
+    for freeze in [false, true] {
+        let opts = RolloutOptions {
+            freeze: Some(freeze),
+            ..Default::default()
+        };
+        let rec = rollout_spoon_path(&settled, &path, &opts).unwrap();
+        report(&format!("spoon path, freeze {freeze}"), &rec, &cuts, rate);
+    }
+    if let (false, Ok(_), Some(demo)) = (path_only, &full, scene.demo()) {
+        let d = demo.duration();
+        let cuts: Vec<(f64, &str)> = (1..=10)
+            .map(|k| (d * k as f64 / 10.0, "demo"))
+            .chain([(1e9, "settle")])
+            .collect();
+        for freeze in [false, true] {
+            let opts = RolloutOptions {
+                freeze: Some(freeze),
+                ..Default::default()
+            };
+            let rec = rollout(&settled, demo, &opts).unwrap();
+            report(&format!("demo, freeze {freeze}"), &rec, &cuts, rate);
+            if args.iter().any(|a| a == "--dump") {
+                dump(&rec, settled.report.surface_z);
+            }
+        }
+    }
+    if bias {
+        bias_check(&scene_path, &cfg, seeds);
+    }
+}
+
+/// Prints the bowl centre and the spoon's mass every 0.25 s.
+fn dump(rec: &RolloutRecord, surface: f64) {
+    let s = &rec.samples;
+    println!("  pile surface z = {surface:.4} m");
+    for k in (0..s.t.len()).step_by(8) {
+        let b = s.bowl_pos[k];
+        let m = &s.masses[k];
+        println!(
+            "  t {:5.2}  bowl ({:.3}, {:.3}, {:.3})  spoon {:5.2} g  target {:5.2} g  spilled {:5.2} g",
+            s.t[k], b[0], b[1], b[2], m.spoon_g, m.target_g, m.spilled_g()
+        );
+    }
+}
+
+/// Delivered mass on the same seeds: the default scene, with freezing, and
+/// a reference with a higher rate and more iterations.
+fn bias_check(scene_path: &Path, cfg: &SceneConfig, seeds: u64) {
+    let variants: Vec<(&str, SceneConfig, bool)> = {
+        let base = cfg.clone();
+        let mut reference = cfg.clone();
+        reference.physics.rate_hz = 240.0;
+        reference.physics.solver_iterations = 4;
+        vec![
+            ("default", base.clone(), false),
+            ("freeze", base, true),
+            ("240Hz/4it", reference, false),
+        ]
+    };
+    println!("bias check over {seeds} pile seeds (spoon path; demo too when the robot loads):");
+    for (name, c, freeze) in variants {
+        let scene = RiceScene::from_config(c.clone(), scene_path)
+            .unwrap_or_else(|_| RiceScene::spoon_only(c.clone(), scene_path).unwrap());
+        let mut masses = Vec::new();
+        let mut demo_masses = Vec::new();
+        let mut rt = Vec::new();
+        for seed in 0..seeds {
+            let settled = scene.settle(seed);
+            let path = SpoonPath::scoop_and_dump(&settled);
+            let opts = RolloutOptions {
+                freeze: Some(freeze),
+                ..Default::default()
+            };
+            let rec = rollout_spoon_path(&settled, &path, &opts).unwrap();
+            masses.push(rec.final_state.masses.target_g);
+            rt.push(rec.sim_time_s / rec.wall_time_s);
+            if let Some(demo) = scene.demo() {
+                if let Ok(rec) = rollout(&settled, demo, &opts) {
+                    demo_masses.push(rec.final_state.masses.target_g);
+                }
+            }
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        println!(
+            "  {name:<10} spoon path target g: {:?} mean {:.2}; demo target g: {:?} mean {:.2}; realtime x{:.2}",
+            masses.iter().map(|m| (m * 100.0).round() / 100.0).collect::<Vec<_>>(),
+            mean(&masses),
+            demo_masses.iter().map(|m| (m * 100.0).round() / 100.0).collect::<Vec<_>>(),
+            mean(&demo_masses),
+            mean(&rt)
+        );
+    }
+}

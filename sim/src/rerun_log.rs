@@ -1,0 +1,277 @@
+//! rerun logging of rice-serving rollouts (feature `rerun`): the static
+//! scene once under `world/...`, then per recorded frame, under
+//! `attempt/<label>/...`, the robot parts (a static shape plus a temporal
+//! `Transform3D`), the grains (`Points3D` coloured by region), the spoon's
+//! path, and the region masses and the scale reading as `Scalars`, all on
+//! the `sim_time` timeline (s). Several attempts can share one recording.
+//!
+//! Logging errors never fail a rollout: they are counted
+//! ([`RolloutLogger::errors`]).
+
+use rapier3d::na::Isometry3;
+use rapier3d::na::{Point3, Vector3};
+use rerun::{
+    Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion,
+    RecordingStream, Scalars, TextLog, Transform3D,
+};
+
+use crate::rice::config::SceneConfig;
+use crate::rice::geometry::{Piece, SceneGeometry};
+use crate::rice::record::RegionMasses;
+use crate::rice::regions::Region;
+use crate::rice::rollout::KinPart;
+
+fn quat(iso: &Isometry3<f64>) -> Quaternion {
+    let q = iso.rotation.quaternion();
+    Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
+}
+
+fn tr(iso: &Isometry3<f64>) -> [f32; 3] {
+    let t = iso.translation.vector;
+    [t.x as f32, t.y as f32, t.z as f32]
+}
+
+fn rgb(c: [u8; 3]) -> Color {
+    Color::from_rgb(c[0], c[1], c[2])
+}
+
+/// Logs pieces (posed in the entity's frame) as static shapes at `path`
+/// (boxes) and `path/cylinders` (cylinders).
+fn log_pieces(
+    rec: &RecordingStream,
+    path: &str,
+    pieces: &[Piece],
+    color: [u8; 3],
+) -> Result<(), rerun::RecordingStreamError> {
+    let mut bc = Vec::new();
+    let mut bh = Vec::new();
+    let mut bq = Vec::new();
+    let mut cc = Vec::new();
+    let mut cl = Vec::new();
+    let mut cr = Vec::new();
+    let mut cq = Vec::new();
+    let (mut sc, mut sr) = (Vec::new(), Vec::new());
+    let (mut kc, mut kl, mut kr, mut kq) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for p in pieces {
+        match p {
+            Piece::Box { pose, half } => {
+                bc.push(tr(pose));
+                bh.push([half[0] as f32, half[1] as f32, half[2] as f32]);
+                bq.push(quat(pose));
+            }
+            Piece::Cylinder {
+                pose,
+                radius,
+                half_height,
+            } => {
+                cc.push(tr(pose));
+                cl.push(2.0 * *half_height as f32);
+                cr.push(*radius as f32);
+                cq.push(quat(pose));
+            }
+            Piece::Sphere { pose, radius } => {
+                sc.push(tr(pose));
+                let r = *radius as f32;
+                sr.push([r, r, r]);
+            }
+            Piece::Capsule {
+                pose,
+                radius,
+                half_length,
+            } => {
+                // rerun's capsule runs along +Z from its origin
+                let start = pose * Point3::from(Vector3::new(0.0, 0.0, -half_length));
+                kc.push([start.x as f32, start.y as f32, start.z as f32]);
+                kl.push(2.0 * *half_length as f32);
+                kr.push(*radius as f32);
+                kq.push(quat(pose));
+            }
+        }
+    }
+    if !sc.is_empty() {
+        rec.log_static(
+            format!("{path}/spheres"),
+            &Ellipsoids3D::from_centers_and_half_sizes(sc, sr).with_colors([rgb(color)]),
+        )?;
+    }
+    if !kc.is_empty() {
+        rec.log_static(
+            format!("{path}/capsules"),
+            &Capsules3D::from_lengths_and_radii(kl, kr)
+                .with_translations(kc)
+                .with_quaternions(kq)
+                .with_colors([rgb(color)]),
+        )?;
+    }
+    if !bc.is_empty() {
+        rec.log_static(
+            path,
+            &Boxes3D::from_centers_and_half_sizes(bc, bh)
+                .with_quaternions(bq)
+                .with_colors([rgb(color)]),
+        )?;
+    }
+    if !cc.is_empty() {
+        rec.log_static(
+            format!("{path}/cylinders"),
+            &Cylinders3D::from_lengths_and_radii(cl, cr)
+                .with_centers(cc)
+                .with_quaternions(cq)
+                .with_colors([rgb(color)]),
+        )?;
+    }
+    Ok(())
+}
+
+/// Logs the static scene under `world/` (floor, table, source, target).
+pub fn log_scene(
+    rec: &RecordingStream,
+    geom: &SceneGeometry,
+    cfg: &SceneConfig,
+) -> Result<(), rerun::RecordingStreamError> {
+    log_pieces(rec, "world/floor", &geom.floor, [90, 90, 90])?;
+    log_pieces(rec, "world/table", &geom.table.pieces, [160, 120, 80])?;
+    log_pieces(rec, "world/source", &geom.source.pieces, cfg.source.color)?;
+    log_pieces(rec, "world/target", &geom.target.pieces, cfg.target.color)?;
+    Ok(())
+}
+
+/// Logs one rollout into a recording.
+pub struct RolloutLogger<'a> {
+    rec: &'a RecordingStream,
+    prefix: String,
+    part_paths: Vec<String>,
+    path_pts: Vec<[f32; 3]>,
+    frames: usize,
+    errors: usize,
+}
+
+impl<'a> RolloutLogger<'a> {
+    /// Starts logging attempt `attempt`: logs the static scene and each
+    /// part's shape once.
+    pub(crate) fn new(
+        rec: &'a RecordingStream,
+        attempt: &str,
+        geom: &SceneGeometry,
+        parts: &[KinPart],
+        cfg: &SceneConfig,
+    ) -> Self {
+        let prefix = format!("attempt/{attempt}");
+        let mut l = RolloutLogger {
+            rec,
+            prefix,
+            part_paths: Vec::new(),
+            path_pts: Vec::new(),
+            frames: 0,
+            errors: 0,
+        };
+        let r = log_scene(rec, geom, cfg);
+        l.check(r);
+        for p in parts {
+            let path = format!("{}/robot/{}", l.prefix, p.name);
+            let color = if p.name == "spoon" {
+                cfg.spoon.color
+            } else {
+                [220, 220, 230]
+            };
+            let r = log_pieces(rec, &path, &p.pieces, color);
+            l.check(r);
+            l.part_paths.push(path);
+        }
+        l
+    }
+
+    fn check(&mut self, r: Result<(), rerun::RecordingStreamError>) {
+        if r.is_err() {
+            self.errors += 1;
+        }
+    }
+
+    /// Logging calls that failed.
+    pub fn errors(&self) -> usize {
+        self.errors
+    }
+
+    /// Logs one frame at sim time `t` (s).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn frame(
+        &mut self,
+        t: f64,
+        poses: &[Isometry3<f64>],
+        grains: &[[f32; 3]],
+        regions: &[Region],
+        radius: f32,
+        masses: &RegionMasses,
+        scale_g: f64,
+        bowl: &[f32; 3],
+    ) {
+        let rec = self.rec;
+        rec.set_duration_secs("sim_time", t);
+        for (k, pose) in poses.iter().enumerate() {
+            let r = rec.log(
+                self.part_paths[k].as_str(),
+                &Transform3D::from_translation_rotation(tr(pose), quat(pose)),
+            );
+            self.check(r);
+        }
+        let colors: Vec<Color> = regions.iter().map(|r| rgb(r.color())).collect();
+        let r = rec.log(
+            format!("{}/particles", self.prefix),
+            &Points3D::new(grains.iter().copied())
+                .with_radii([radius])
+                .with_colors(colors),
+        );
+        self.check(r);
+        self.path_pts.push(*bowl);
+        if self.frames % 15 == 0 {
+            let r = rec.log(
+                format!("{}/spoon_path", self.prefix),
+                &LineStrips3D::new([self.path_pts.clone()]).with_radii([0.002]),
+            );
+            self.check(r);
+        }
+        self.frames += 1;
+        self.log_masses(masses, scale_g);
+    }
+
+    fn log_masses(&mut self, m: &RegionMasses, scale_g: f64) {
+        let rec = self.rec;
+        for (name, v) in [
+            ("spoon", m.spoon_g),
+            ("target", m.target_g),
+            ("source", m.source_g),
+            ("spilled", m.spilled_g()),
+            ("lost", m.lost_g),
+            ("scale_target", scale_g),
+        ] {
+            let r = rec.log(
+                format!("{}/mass_g/{name}", self.prefix),
+                &Scalars::single(v),
+            );
+            self.check(r);
+        }
+    }
+
+    /// Logs the final masses and the whole spoon path at sim time `t` (s).
+    pub(crate) fn finish(&mut self, t: f64, masses: &RegionMasses) {
+        let rec = self.rec;
+        rec.set_duration_secs("sim_time", t);
+        let r = rec.log(
+            format!("{}/spoon_path", self.prefix),
+            &LineStrips3D::new([self.path_pts.clone()]).with_radii([0.002]),
+        );
+        self.check(r);
+        let r = rec.log(
+            format!("{}/log", self.prefix),
+            &TextLog::new(format!(
+                "final: target {:.2} g, spoon {:.2} g, source {:.2} g, spilled {:.2} g, lost {:.2} g",
+                masses.target_g,
+                masses.spoon_g,
+                masses.source_g,
+                masses.spilled_g(),
+                masses.lost_g
+            )),
+        );
+        self.check(r);
+    }
+}

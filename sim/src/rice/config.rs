@@ -1,0 +1,564 @@
+//! The rice-serving scene file (TOML): plain data, parsed with
+//! `deny_unknown_fields`, then validated. Every length in m, time in s,
+//! density in kg/m³, mass in g, rate in Hz, angle in rad.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// What is wrong with a scene file. Every variant names the file and, where
+/// it applies, the field.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{file}: cannot read scene file: {error}")]
+    Io {
+        /// The scene file.
+        file: PathBuf,
+        /// The underlying error.
+        error: std::io::Error,
+    },
+    /// The TOML does not parse or does not match the schema (unknown field,
+    /// wrong type, missing field); toml's message names the field and line.
+    #[error("{file}: {message}")]
+    Parse {
+        /// The scene file.
+        file: PathBuf,
+        /// toml's message.
+        message: String,
+    },
+    /// A value is out of range or inconsistent with another.
+    #[error("{file}: field `{field}`: {message}")]
+    Invalid {
+        /// The scene file (or `<memory>`).
+        file: PathBuf,
+        /// Dotted path of the field, e.g. `particles.count`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The robot model (URDF) could not be loaded.
+    #[error("{file}: field `urdf`: {message}")]
+    Robot {
+        /// The scene file.
+        file: PathBuf,
+        /// The loader's message (names the URDF file).
+        message: String,
+    },
+    /// The demonstration could not be read.
+    #[error("{file}: field `demo`: {message}")]
+    Demo {
+        /// The scene file.
+        file: PathBuf,
+        /// The reader's message (names the CSV file and line).
+        message: String,
+    },
+}
+
+/// The whole scene file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// Must be `"rice-serving"`.
+    pub kind: String,
+    /// Pepper URDF, relative to the scene file's folder.
+    pub urdf: PathBuf,
+    /// Demonstration CSV, relative to the scene file's folder.
+    pub demo: PathBuf,
+    /// Name of the food preset used (a key of `food`).
+    pub food: String,
+    /// Physics stepping.
+    pub physics: PhysicsConfig,
+    /// Particle count and pouring.
+    pub particles: ParticlesConfig,
+    /// Food presets (material of the grains), by name.
+    pub food_presets: std::collections::BTreeMap<String, FoodConfig>,
+    /// The table (a static box).
+    pub table: TableConfig,
+    /// The rice container the spoon scoops from.
+    pub source: BowlConfig,
+    /// The bowl the rice is served into.
+    pub target: BowlConfig,
+    /// The spoon, in the `spoon_mount` frame of the left hand.
+    pub spoon: SpoonConfig,
+    /// Settling after the trajectory and after pouring.
+    pub settle: SettleConfig,
+    /// Freezing grains far from the robot (a speed-up; bias-checked).
+    pub freeze: FreezeConfig,
+    /// Bounds of the world: a particle beyond them flew off.
+    pub bounds: BoundsConfig,
+}
+
+/// Physics stepping parameters.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Physics steps per second (Hz).
+    pub rate_hz: f64,
+    /// rapier solver iterations (substeps) per step.
+    pub solver_iterations: usize,
+    /// rapier `length_unit` (m): the typical size of a moving object; set to
+    /// the grain scale, not 1.
+    pub length_unit: f64,
+    /// Gravitational acceleration (m/s², pointing down -Z).
+    pub gravity: f64,
+    /// A body sleeps after moving slower than this (m/s) ...
+    pub sleep_speed: f64,
+    /// ... for this long (s).
+    pub sleep_time: f64,
+    /// Rate at which the record samples poses and masses (Hz).
+    pub record_rate_hz: f64,
+    /// rapier stabilization iterations per solver iteration (rapier's default 1).
+    #[serde(default = "one")]
+    pub stabilization_iterations: usize,
+    /// rapier's normalized prediction distance (x length_unit, m) within
+    /// which contacts are generated ahead of touching (rapier's default 0.02).
+    #[serde(default = "default_prediction")]
+    pub prediction_distance: f64,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn default_prediction() -> f64 {
+    0.02
+}
+
+/// Particle count and how they are poured.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticlesConfig {
+    /// Number of grains (spheres).
+    pub count: usize,
+    /// Fill fraction of the loose pile, used to check that `count` grains fit
+    /// the container (random loose packing of spheres is about 0.55-0.6).
+    pub packing: f64,
+    /// Horizontal jitter of the pouring grid, as a fraction of the radius;
+    /// drawn from the settle seed.
+    pub pour_jitter: f64,
+}
+
+/// The material of the grains.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoodConfig {
+    /// Grain radius (m). A grain stands for a small clump of rice.
+    pub radius: f64,
+    /// Grain density (kg/m³).
+    pub density: f64,
+    /// Coulomb friction coefficient (grain-grain and grain-wall).
+    pub friction: f64,
+    /// Restitution coefficient.
+    pub restitution: f64,
+    /// Angular damping (1/s): rapier has no rolling resistance; this stands
+    /// in for it (sticky rice rolls less).
+    pub angular_damping: f64,
+    /// Linear damping (1/s) (air drag; keep 0 for free fall).
+    pub linear_damping: f64,
+    /// RGB colour for visualization.
+    pub color: [u8; 3],
+}
+
+/// The table: a static box whose top is at `top_z`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableConfig {
+    /// Height of the table top above the floor (m).
+    pub top_z: f64,
+    /// Extent along X (m): [min, max].
+    pub x: [f64; 2],
+    /// Extent along Y (m): [min, max].
+    pub y: [f64; 2],
+    /// Thickness of the top slab (m).
+    pub thickness: f64,
+}
+
+/// A bowl: a regular polygonal prism made of thick static boxes (a floor
+/// and `sides` walls), standing on the table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BowlConfig {
+    /// Centre on the table (m): [x, y].
+    pub center: [f64; 2],
+    /// Inner width across flats (m): twice the distance from the centre to a
+    /// wall's inner face.
+    pub inner_diameter: f64,
+    /// Inner depth, from the floor's top to the rim (m).
+    pub depth: f64,
+    /// Wall thickness (m).
+    pub wall_thickness: f64,
+    /// Floor thickness (m): thick, so that a kinematic spoon cannot push
+    /// grains through it.
+    pub floor_thickness: f64,
+    /// Number of walls (a regular polygon), >= 4.
+    pub sides: usize,
+    /// RGB colour for visualization.
+    pub color: [u8; 3],
+}
+
+/// The spoon, in the `spoon_mount` frame: the handle along +X from the grip
+/// at the origin, the bowl opening toward +Z when level.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpoonConfig {
+    /// Centre of the bowl's inner volume in the mount frame (m): [x, y, z].
+    pub bowl_center: [f64; 3],
+    /// Inner length of the bowl along X (m).
+    pub bowl_length: f64,
+    /// Inner width of the bowl along Y (m).
+    pub bowl_width: f64,
+    /// Inner depth of the bowl (m), floor top to rim.
+    pub bowl_depth: f64,
+    /// Height of the tip wall (the +X end) (m): lower than the rim, so
+    /// grains enter over it when the spoon moves tip first.
+    pub tip_height: f64,
+    /// Thickness of the floor plate and the walls (m).
+    pub thickness: f64,
+    /// Handle width (m).
+    pub handle_width: f64,
+    /// Handle thickness (m).
+    pub handle_thickness: f64,
+    /// How far the handle reaches behind the grip (into the hand) (m).
+    pub handle_back: f64,
+    /// Height above the bowl's rim counted as "in the spoon" (a heap) (m).
+    pub heap_height: f64,
+    /// RGB colour for visualization.
+    pub color: [u8; 3],
+}
+
+/// Settling: after the trajectory ends (and after pouring), the world is
+/// stepped until every grain is slower than `max_speed`, or `cap_time`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettleConfig {
+    /// Every grain slower than this is at rest (m/s); ManiSkill's Fill rule.
+    pub max_speed: f64,
+    /// Least settling time after the trajectory (s).
+    pub min_time: f64,
+    /// Most settling time after the trajectory (s); reaching it marks the
+    /// rollout unsettled.
+    pub cap_time: f64,
+    /// Most time for the initial pour to come to rest (s).
+    pub pour_cap_time: f64,
+    /// How long the jittered pile re-settles for a perturbed rollout (s).
+    pub perturb_time: f64,
+    /// Position jitter of a perturbed rollout, as a fraction of the radius.
+    pub perturb_jitter: f64,
+}
+
+/// Freezing grains far from the robot: a frozen grain's body is removed and
+/// its collider stays as a static one; it is thawed (a new dynamic body) when
+/// the robot or a moving grain comes near.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreezeConfig {
+    /// Whether freezing is on.
+    pub enabled: bool,
+    /// Margin around the robot's and spoon's colliders that thaws grains (m).
+    pub robot_margin: f64,
+    /// A grain moving faster than this thaws its frozen neighbours (m/s).
+    pub wake_speed: f64,
+    /// A grain slower than this ...(m/s)
+    pub freeze_speed: f64,
+    /// ... for this long, away from the robot, is frozen (s).
+    pub freeze_time: f64,
+}
+
+/// Bounds of the world (m). A particle outside is lost (flew off: the
+/// rollout is invalid); a particle below `min_z` fell through the floor.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsConfig {
+    /// [min, max] along X.
+    pub x: [f64; 2],
+    /// [min, max] along Y.
+    pub y: [f64; 2],
+    /// Below this a particle fell through the floor (m).
+    pub min_z: f64,
+    /// Above this a particle flew off (m).
+    pub max_z: f64,
+    /// Half-size of the static floor slab (m) around the origin.
+    pub floor_half_size: f64,
+}
+
+impl SceneConfig {
+    /// Parses a scene from TOML text; `file` labels errors.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, SceneError> {
+        let cfg: SceneConfig = toml::from_str(text).map_err(|e| SceneError::Parse {
+            file: file.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        cfg.validate(file)?;
+        Ok(cfg)
+    }
+
+    /// Reads and validates a scene file.
+    pub fn from_file(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
+            file: path.to_path_buf(),
+            error,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// The selected food preset.
+    pub fn food(&self) -> &FoodConfig {
+        // validate() guarantees the key exists
+        &self.food_presets[&self.food]
+    }
+
+    /// Total particle mass (g).
+    pub fn total_mass_g(&self) -> f64 {
+        self.particles.count as f64 * grain_mass_g(self.food())
+    }
+
+    /// Checks ranges and consistency; errors name the field.
+    pub fn validate(&self, file: &Path) -> Result<(), SceneError> {
+        let bad = |field: &str, message: String| SceneError::Invalid {
+            file: file.to_path_buf(),
+            field: field.to_string(),
+            message,
+        };
+        let pos = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(
+                    field,
+                    format!("must be a finite number > 0, found {v}"),
+                ))
+            }
+        };
+        let nonneg = |field: &str, v: f64| -> Result<(), SceneError> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(bad(
+                    field,
+                    format!("must be a finite number >= 0, found {v}"),
+                ))
+            }
+        };
+        if self.kind != "rice-serving" {
+            return Err(bad(
+                "kind",
+                format!("expected \"rice-serving\", found {:?}", self.kind),
+            ));
+        }
+        let p = &self.physics;
+        pos("physics.rate_hz", p.rate_hz)?;
+        if p.solver_iterations == 0 || p.solver_iterations > 64 {
+            return Err(bad(
+                "physics.solver_iterations",
+                format!("must be 1..=64, found {}", p.solver_iterations),
+            ));
+        }
+        pos("physics.length_unit", p.length_unit)?;
+        pos("physics.gravity", p.gravity)?;
+        nonneg("physics.sleep_speed", p.sleep_speed)?;
+        nonneg("physics.sleep_time", p.sleep_time)?;
+        pos("physics.record_rate_hz", p.record_rate_hz)?;
+        if p.record_rate_hz > p.rate_hz {
+            return Err(bad(
+                "physics.record_rate_hz",
+                format!(
+                    "{} Hz is above the physics rate {} Hz",
+                    p.record_rate_hz, p.rate_hz
+                ),
+            ));
+        }
+        if !self.food_presets.contains_key(&self.food) {
+            return Err(bad(
+                "food",
+                format!(
+                    "no preset {:?}; the file defines {:?}",
+                    self.food,
+                    self.food_presets.keys().collect::<Vec<_>>()
+                ),
+            ));
+        }
+        for (name, f) in &self.food_presets {
+            let fld = |s: &str| format!("food_presets.{name}.{s}");
+            pos(&fld("radius"), f.radius)?;
+            pos(&fld("density"), f.density)?;
+            nonneg(&fld("friction"), f.friction)?;
+            nonneg(&fld("restitution"), f.restitution)?;
+            if f.restitution > 1.0 {
+                return Err(bad(
+                    &fld("restitution"),
+                    format!("must be <= 1, found {}", f.restitution),
+                ));
+            }
+            nonneg(&fld("angular_damping"), f.angular_damping)?;
+            nonneg(&fld("linear_damping"), f.linear_damping)?;
+        }
+        let t = &self.table;
+        pos("table.top_z", t.top_z)?;
+        pos("table.thickness", t.thickness)?;
+        if !ordered(t.x) {
+            return Err(bad(
+                "table.x",
+                format!("min must be < max, found {:?}", t.x),
+            ));
+        }
+        if !ordered(t.y) {
+            return Err(bad(
+                "table.y",
+                format!("min must be < max, found {:?}", t.y),
+            ));
+        }
+        for (name, b) in [("source", &self.source), ("target", &self.target)] {
+            let fld = |s: &str| format!("{name}.{s}");
+            pos(&fld("inner_diameter"), b.inner_diameter)?;
+            pos(&fld("depth"), b.depth)?;
+            pos(&fld("wall_thickness"), b.wall_thickness)?;
+            pos(&fld("floor_thickness"), b.floor_thickness)?;
+            if b.sides < 4 || b.sides > 64 {
+                return Err(bad(
+                    &fld("sides"),
+                    format!("must be 4..=64, found {}", b.sides),
+                ));
+            }
+            let r_out = b.inner_diameter / 2.0 / (std::f64::consts::PI / b.sides as f64).cos()
+                + b.wall_thickness;
+            let on_table = b.center[0] - r_out >= t.x[0]
+                && b.center[0] + r_out <= t.x[1]
+                && b.center[1] - r_out >= t.y[0]
+                && b.center[1] + r_out <= t.y[1];
+            if !on_table {
+                return Err(bad(
+                    &fld("center"),
+                    format!(
+                        "the bowl (outer radius {r_out:.3} m) at {:?} does not stand on the table",
+                        b.center
+                    ),
+                ));
+            }
+        }
+        let s = &self.spoon;
+        for (f, v) in [
+            ("spoon.bowl_length", s.bowl_length),
+            ("spoon.bowl_width", s.bowl_width),
+            ("spoon.bowl_depth", s.bowl_depth),
+            ("spoon.tip_height", s.tip_height),
+            ("spoon.thickness", s.thickness),
+            ("spoon.handle_width", s.handle_width),
+            ("spoon.handle_thickness", s.handle_thickness),
+        ] {
+            pos(f, v)?;
+        }
+        nonneg("spoon.handle_back", s.handle_back)?;
+        nonneg("spoon.heap_height", s.heap_height)?;
+        if s.tip_height > s.bowl_depth {
+            return Err(bad(
+                "spoon.tip_height",
+                format!(
+                    "{} m is above the bowl depth {} m",
+                    s.tip_height, s.bowl_depth
+                ),
+            ));
+        }
+        if s.bowl_center[0] - s.bowl_length / 2.0 <= 0.0 {
+            return Err(bad(
+                "spoon.bowl_center",
+                "the bowl must lie ahead of the grip (x - bowl_length/2 > 0)".into(),
+            ));
+        }
+        let st = &self.settle;
+        pos("settle.max_speed", st.max_speed)?;
+        nonneg("settle.min_time", st.min_time)?;
+        pos("settle.cap_time", st.cap_time)?;
+        if st.min_time > st.cap_time {
+            return Err(bad(
+                "settle.min_time",
+                format!("{} s is above cap_time {} s", st.min_time, st.cap_time),
+            ));
+        }
+        pos("settle.pour_cap_time", st.pour_cap_time)?;
+        nonneg("settle.perturb_time", st.perturb_time)?;
+        nonneg("settle.perturb_jitter", st.perturb_jitter)?;
+        let fr = &self.freeze;
+        nonneg("freeze.robot_margin", fr.robot_margin)?;
+        nonneg("freeze.wake_speed", fr.wake_speed)?;
+        nonneg("freeze.freeze_speed", fr.freeze_speed)?;
+        nonneg("freeze.freeze_time", fr.freeze_time)?;
+        let bo = &self.bounds;
+        if !ordered(bo.x) || !ordered(bo.y) || !ordered([bo.min_z, bo.max_z]) {
+            return Err(bad("bounds", "each min must be below its max".into()));
+        }
+        pos("bounds.floor_half_size", bo.floor_half_size)?;
+
+        // particles
+        let pc = &self.particles;
+        if pc.count == 0 {
+            return Err(bad("particles.count", "must be >= 1".into()));
+        }
+        if !(pc.packing.is_finite() && pc.packing > 0.05 && pc.packing <= 0.74) {
+            return Err(bad(
+                "particles.packing",
+                format!(
+                    "must be in (0.05, 0.74] (0.74 is the densest sphere packing), found {}",
+                    pc.packing
+                ),
+            ));
+        }
+        nonneg("particles.pour_jitter", pc.pour_jitter)?;
+        if pc.pour_jitter > 0.4 {
+            return Err(bad(
+                "particles.pour_jitter",
+                format!(
+                    "must be <= 0.4 (grains would overlap), found {}",
+                    pc.pour_jitter
+                ),
+            ));
+        }
+        let food = self.food();
+        let r = food.radius;
+        let src = &self.source;
+        if 2.0 * r >= src.inner_diameter / 2.0 {
+            return Err(bad(
+                &format!("food_presets.{}.radius", self.food),
+                format!(
+                    "grains of radius {r} m cannot fit the source container (inner diameter {} m)",
+                    src.inner_diameter
+                ),
+            ));
+        }
+        let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        let pile_v = pc.count as f64 * grain_v / pc.packing;
+        let area = polygon_area(src.inner_diameter / 2.0, src.sides);
+        let pile_h = pile_v / area;
+        if pile_h > src.depth {
+            return Err(bad(
+                "particles.count",
+                format!(
+                    "{} grains of radius {r} m (food {:?}) make a pile {pile_h:.3} m high at packing {}: more than the source container holds (depth {} m)",
+                    pc.count, self.food, pc.packing, src.depth
+                ),
+            ));
+        }
+        if 2.0 * r > s.bowl_width.min(s.bowl_length) {
+            return Err(bad(
+                &format!("food_presets.{}.radius", self.food),
+                format!("grains of radius {r} m are wider than the spoon's bowl"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn ordered(a: [f64; 2]) -> bool {
+    a[0].is_finite() && a[1].is_finite() && a[0] < a[1]
+}
+
+/// Mass of one grain of this food (g).
+pub fn grain_mass_g(f: &FoodConfig) -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * f.radius.powi(3) * f.density * 1000.0
+}
+
+/// Area of a regular polygon with this apothem (centre-to-flat distance) (m²).
+pub fn polygon_area(apothem: f64, sides: usize) -> f64 {
+    let n = sides as f64;
+    n * apothem * apothem * (std::f64::consts::PI / n).tan()
+}

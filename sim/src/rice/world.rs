@@ -1,0 +1,389 @@
+//! Building the rapier world from a scene, pouring and settling the grains
+//! once, and the settled snapshot every rollout starts from.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::na::{Isometry3, Point3, UnitQuaternion, Vector3};
+use rapier3d::prelude::*;
+use serde::Serialize;
+
+use super::config::{grain_mass_g, SceneConfig, SceneError};
+use super::geometry::{Piece, SceneGeometry, StaticPart};
+use super::particles::{Grains, TAG_STATIC};
+use super::regions::Classifier;
+use crate::convert;
+
+/// A loaded rice-serving scene: configuration, geometry, robot model and
+/// demonstration. Cheap to share; settle it once per seed.
+#[derive(Clone)]
+pub struct RiceScene {
+    pub(crate) inner: Arc<SceneShared>,
+}
+
+pub(crate) struct SceneShared {
+    pub cfg: SceneConfig,
+    pub file: PathBuf,
+    pub geom: SceneGeometry,
+    pub classifier: Classifier,
+    pub robot: Option<super::robot_driver::RobotBinding>,
+    pub demo: Option<psps::Trajectory>,
+}
+
+/// The rapier state that a snapshot holds (everything but the pipelines'
+/// scratch buffers).
+#[derive(Clone)]
+pub(crate) struct WorldState {
+    pub bodies: RigidBodySet,
+    pub colliders: ColliderSet,
+    pub islands: IslandManager,
+    pub broad_phase: BroadPhaseBvh,
+    pub narrow_phase: NarrowPhase,
+    pub impulse_joints: ImpulseJointSet,
+    pub multibody_joints: MultibodyJointSet,
+    pub soft_bodies: SoftBodySet,
+}
+
+impl WorldState {
+    fn take(w: &PhysicsWorld) -> Self {
+        WorldState {
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            soft_bodies: w.soft_bodies.clone(),
+        }
+    }
+}
+
+/// How the initial pour went.
+#[derive(Debug, Clone, Serialize)]
+pub struct SettleReport {
+    /// Seed of the pour (grid jitter).
+    pub seed: u64,
+    /// Simulated pouring time (s).
+    pub sim_time_s: f64,
+    /// Wall time of the pour (s).
+    pub wall_time_s: f64,
+    /// Whether every grain fell asleep before the cap.
+    pub settled: bool,
+    /// Speed of the fastest grain at the end (m/s).
+    pub max_speed: f64,
+    /// Height of the pile's surface (m): the mean height of the top 10% of
+    /// the grains' tops.
+    pub surface_z: f64,
+    /// Height of the highest grain top (m).
+    pub top_z: f64,
+    /// Grains poured.
+    pub particles: usize,
+}
+
+/// The settled pile: a snapshot that each rollout restores (cloning it is
+/// far cheaper than settling again).
+#[derive(Clone)]
+pub struct SettledScene {
+    pub(crate) scene: RiceScene,
+    pub(crate) state: WorldState,
+    pub(crate) grains: Grains,
+    pub(crate) statics: Vec<(ColliderHandle, StaticPart)>,
+    /// How the pour went.
+    pub report: SettleReport,
+}
+
+impl RiceScene {
+    /// Loads a scene file, its URDF and its demonstration (paths relative to
+    /// the scene file's folder).
+    pub fn from_file(path: &Path) -> Result<Self, SceneError> {
+        let cfg = SceneConfig::from_file(path)?;
+        Self::from_config(cfg, path)
+    }
+
+    /// Builds a scene from a validated configuration; `file` is where it came
+    /// from (relative paths resolve against its folder).
+    pub fn from_config(cfg: SceneConfig, file: &Path) -> Result<Self, SceneError> {
+        cfg.validate(file)?;
+        let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
+        let robot =
+            super::robot_driver::RobotBinding::load(&base.join(&cfg.urdf)).map_err(|message| {
+                SceneError::Robot {
+                    file: file.to_path_buf(),
+                    message,
+                }
+            })?;
+        if let Some(b) = robot.bowl_offset() {
+            let c = cfg.spoon.bowl_center;
+            let d = ((b[0] - c[0]).powi(2) + (b[1] - c[1]).powi(2) + (b[2] - c[2]).powi(2)).sqrt();
+            if d > 0.002 {
+                return Err(SceneError::Invalid {
+                    file: file.to_path_buf(),
+                    field: "spoon.bowl_center".into(),
+                    message: format!(
+                        "{c:?} m, but the URDF {} puts `spoon_bowl` at {b:?} m in `spoon_mount`: make them agree",
+                        cfg.urdf.display()
+                    ),
+                });
+            }
+        }
+        let demo_path = base.join(&cfg.demo);
+        let demo = psps::Trajectory::read(&demo_path).map_err(|e| SceneError::Demo {
+            file: file.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Ok(Self::build(cfg, file, Some(robot), Some(demo)))
+    }
+
+    /// A scene without robot or demonstration (for spoon-only rollouts along
+    /// a pose path); the `urdf` and `demo` fields are not read.
+    pub fn spoon_only(cfg: SceneConfig, file: &Path) -> Result<Self, SceneError> {
+        cfg.validate(file)?;
+        Ok(Self::build(cfg, file, None, None))
+    }
+
+    fn build(
+        cfg: SceneConfig,
+        file: &Path,
+        robot: Option<super::robot_driver::RobotBinding>,
+        demo: Option<psps::Trajectory>,
+    ) -> Self {
+        let geom = SceneGeometry::build(&cfg);
+        let classifier = Classifier::new(&geom, cfg.food().radius, &cfg.bounds);
+        RiceScene {
+            inner: Arc::new(SceneShared {
+                cfg,
+                file: file.to_path_buf(),
+                geom,
+                classifier,
+                robot,
+                demo,
+            }),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SceneConfig {
+        &self.inner.cfg
+    }
+
+    /// The scene file.
+    pub fn file(&self) -> &Path {
+        &self.inner.file
+    }
+
+    /// The geometry (m).
+    pub fn geometry(&self) -> &SceneGeometry {
+        &self.inner.geom
+    }
+
+    /// The demonstration, if the scene has one.
+    pub fn demo(&self) -> Option<&psps::Trajectory> {
+        self.inner.demo.as_ref()
+    }
+
+    /// Whether the scene has a robot model.
+    pub fn has_robot(&self) -> bool {
+        self.inner.robot.is_some()
+    }
+
+    /// Mass of one grain (g).
+    pub fn grain_mass_g(&self) -> f64 {
+        grain_mass_g(self.inner.cfg.food())
+    }
+
+    /// Total grain mass (g).
+    pub fn total_mass_g(&self) -> f64 {
+        self.inner.cfg.total_mass_g()
+    }
+
+    pub(crate) fn new_world(&self) -> PhysicsWorld {
+        let cfg = &self.inner.cfg;
+        let mut w = PhysicsWorld::new();
+        w.gravity = Vector::new(0.0, 0.0, -cfg.physics.gravity as f32);
+        let ip = &mut w.integration_parameters;
+        ip.dt = (1.0 / cfg.physics.rate_hz) as f32;
+        ip.length_unit = cfg.physics.length_unit as f32;
+        ip.num_solver_iterations = cfg.physics.solver_iterations;
+        ip.num_internal_stabilization_iterations = cfg.physics.stabilization_iterations;
+        ip.normalized_prediction_distance = cfg.physics.prediction_distance as f32;
+        w
+    }
+
+    /// Pours the grains into the source container on a jittered grid (the
+    /// jitter drawn from `seed`) and steps until they sleep (or the pour
+    /// cap). The result is the starting state of every rollout; cache it.
+    pub fn settle(&self, seed: u64) -> SettledScene {
+        let start = Instant::now();
+        let cfg = &self.inner.cfg;
+        let geom = &self.inner.geom;
+        let food = cfg.food();
+        let mut w = self.new_world();
+        let mut statics = Vec::new();
+        let friction = food.friction as f32;
+        let parts: [(&[Piece], StaticPart); 4] = [
+            (&geom.floor, StaticPart::Floor),
+            (&geom.table.pieces, StaticPart::Table),
+            (&geom.source.pieces, StaticPart::Source),
+            (&geom.target.pieces, StaticPart::Target),
+        ];
+        for (pieces, part) in parts {
+            for p in pieces {
+                let b = piece_collider(p, &Isometry3::identity())
+                    .friction(friction)
+                    .restitution(0.0)
+                    .user_data(TAG_STATIC | part as u128);
+                statics.push((w.insert_collider(b, None), part));
+            }
+        }
+        let r = food.radius;
+        let act = Grains::activation(&cfg.physics);
+        let mut grains = Grains::new(r, food);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let src = &geom.source;
+        let spacing = 2.0 * r * 1.08;
+        let lim = src.apothem - r - 0.001;
+        let n_side = (lim / spacing).floor() as i64;
+        let mut placed = 0usize;
+        let mut layer = 0usize;
+        let collider = ColliderBuilder::ball(r as f32)
+            .density(food.density as f32)
+            .friction(friction)
+            .restitution(food.restitution as f32);
+        while placed < cfg.particles.count {
+            let z = src.floor_top_z + r + 0.001 + layer as f64 * spacing;
+            let off = if layer % 2 == 1 { spacing / 2.0 } else { 0.0 };
+            for ix in -n_side - 1..=n_side {
+                for iy in -n_side - 1..=n_side {
+                    if placed >= cfg.particles.count {
+                        break;
+                    }
+                    let j = cfg.particles.pour_jitter * r;
+                    let dx = ix as f64 * spacing + off + rng.random_range(-j..=j);
+                    let dy = iy as f64 * spacing + off + rng.random_range(-j..=j);
+                    let p = Point3::new(src.center[0] + dx, src.center[1] + dy, z);
+                    // a radius and a millimetre off the walls
+                    if src.clearance(&p) < r + 0.001 {
+                        continue;
+                    }
+                    grains.insert(&mut w, convert::na_point(&p), collider.clone(), &act);
+                    placed += 1;
+                }
+            }
+            layer += 1;
+        }
+        // fall and settle
+        let dt = w.integration_parameters.dt as f64;
+        let cap = (cfg.settle.pour_cap_time / dt).ceil() as usize;
+        let mut steps = 0;
+        let mut settled = false;
+        while steps < cap {
+            w.step();
+            steps += 1;
+            if steps % 10 == 0 && grains.awake_count(&w) == 0 {
+                settled = true;
+                break;
+            }
+        }
+        let max_speed = (0..grains.len())
+            .map(|i| grains.speed(&w, i) as f64)
+            .fold(0.0, f64::max);
+        let mut tops: Vec<f64> = (0..grains.len())
+            .map(|i| grains.position(&w, i).z as f64 + r)
+            .collect();
+        tops.sort_by(f64::total_cmp);
+        let top_z = tops.last().copied().unwrap_or(src.floor_top_z);
+        let k = (tops.len() / 10).max(1);
+        let surface_z = tops[tops.len() - k..].iter().sum::<f64>() / k as f64;
+        if cfg.freeze.enabled {
+            grains.freeze_all(&mut w);
+            // one zero-length step so the broad phase sees the static colliders
+            let dt0 = w.integration_parameters.dt;
+            w.integration_parameters.dt = 0.0;
+            w.step();
+            w.integration_parameters.dt = dt0;
+        }
+        let report = SettleReport {
+            seed,
+            sim_time_s: steps as f64 * dt,
+            wall_time_s: start.elapsed().as_secs_f64(),
+            settled,
+            max_speed,
+            surface_z,
+            top_z,
+            particles: grains.len(),
+        };
+        SettledScene {
+            scene: self.clone(),
+            state: WorldState::take(&w),
+            grains,
+            statics,
+            report,
+        }
+    }
+}
+
+impl SettledScene {
+    /// The scene this pile belongs to.
+    pub fn scene(&self) -> &RiceScene {
+        &self.scene
+    }
+
+    /// Grain centres (m).
+    pub fn grain_positions(&self) -> Vec<[f64; 3]> {
+        self.grains
+            .colliders
+            .iter()
+            .map(|c| convert::to_arr(self.state.colliders[*c].translation()))
+            .collect()
+    }
+
+    /// A fresh world holding a copy of the settled state, and its grains.
+    pub(crate) fn restore(&self) -> (PhysicsWorld, Grains) {
+        let mut w = self.scene.new_world();
+        let s = self.state.clone();
+        w.bodies = s.bodies;
+        w.colliders = s.colliders;
+        w.islands = s.islands;
+        w.broad_phase = s.broad_phase;
+        w.narrow_phase = s.narrow_phase;
+        w.impulse_joints = s.impulse_joints;
+        w.multibody_joints = s.multibody_joints;
+        w.soft_bodies = s.soft_bodies;
+        (w, self.grains.clone())
+    }
+}
+
+/// A rapier collider for a piece, its pose composed with `frame`.
+pub(crate) fn piece_collider(p: &Piece, frame: &Isometry3<f64>) -> ColliderBuilder {
+    match p {
+        Piece::Box { pose, half } => {
+            ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
+                .position(convert::pose(&(frame * pose)))
+        }
+        Piece::Cylinder {
+            pose,
+            radius,
+            half_height,
+        } => {
+            // rapier's cylinder runs along its Y axis; ours along Z
+            let y_to_z =
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            let iso = frame * pose * Isometry3::from_parts(Default::default(), y_to_z);
+            ColliderBuilder::cylinder(*half_height as f32, *radius as f32)
+                .position(convert::pose(&iso))
+        }
+        Piece::Sphere { pose, radius } => {
+            ColliderBuilder::ball(*radius as f32).position(convert::pose(&(frame * pose)))
+        }
+        Piece::Capsule {
+            pose,
+            radius,
+            half_length,
+        } => ColliderBuilder::capsule_z(*half_length as f32, *radius as f32)
+            .position(convert::pose(&(frame * pose))),
+    }
+}

@@ -1,0 +1,86 @@
+//! The scene file: the shipped `scenes/rice-serving.toml` parses and
+//! validates, and bad values are rejected with the file and the field named.
+
+use std::path::{Path, PathBuf};
+
+use psps_sim::rice::{SceneConfig, SceneError};
+
+fn scene_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml")
+}
+
+fn text() -> String {
+    std::fs::read_to_string(scene_path()).unwrap()
+}
+
+fn parse(t: &str) -> Result<SceneConfig, SceneError> {
+    SceneConfig::from_toml_str(t, Path::new("x/scene.toml"))
+}
+
+#[test]
+fn shipped_scene_parses_with_at_least_1500_grains() {
+    let cfg = SceneConfig::from_file(&scene_path()).unwrap();
+    assert_eq!(cfg.kind, "rice-serving");
+    assert!(cfg.particles.count >= 1500);
+    assert!(cfg.food_presets.contains_key("rice") && cfg.food_presets.contains_key("candy"));
+    // independent mass: 1500 spheres of 4 mm at 1150 kg/m^3
+    let g = 4.0 / 3.0 * std::f64::consts::PI * 0.004f64.powi(3) * 1150.0 * 1000.0;
+    if cfg.food == "rice" && cfg.food().radius == 0.004 && cfg.food().density == 1150.0 {
+        assert!((cfg.total_mass_g() - cfg.particles.count as f64 * g).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn unknown_field_is_named() {
+    let t = text().replace("[physics]\n", "[physics]\nrate = 3\n");
+    let e = parse(&t).unwrap_err().to_string();
+    assert!(e.contains("x/scene.toml") && e.contains("rate"), "{e}");
+}
+
+#[test]
+fn too_many_grains_name_the_count_field() {
+    let t = text().replace("count = 1500", "count = 150000");
+    let e = parse(&t).unwrap_err();
+    match &e {
+        SceneError::Invalid { field, file, .. } => {
+            assert_eq!(field, "particles.count");
+            assert_eq!(file, Path::new("x/scene.toml"));
+        }
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
+fn grains_wider_than_the_container_name_the_radius() {
+    let t = text().replace("radius = 0.0045", "radius = 0.05");
+    let e = parse(&t).unwrap_err();
+    match &e {
+        SceneError::Invalid { field, .. } => assert_eq!(field, "food_presets.rice.radius"),
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
+fn unknown_food_is_rejected() {
+    let t = text().replace("food = \"rice\"", "food = \"soup\"");
+    let e = parse(&t).unwrap_err().to_string();
+    assert!(e.contains("`food`") && e.contains("soup"), "{e}");
+}
+
+#[test]
+fn missing_scene_file_names_it() {
+    let e = SceneConfig::from_file(Path::new("/nonexistent/scene.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("/nonexistent/scene.toml"), "{e}");
+}
+
+#[test]
+fn bowl_off_the_table_is_rejected() {
+    let t = text().replace("center = [0.34, 0.0]", "center = [0.34, -0.39]");
+    let e = parse(&t).unwrap_err();
+    match &e {
+        SceneError::Invalid { field, .. } => assert_eq!(field, "target.center"),
+        other => panic!("{other}"),
+    }
+}
