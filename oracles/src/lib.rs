@@ -1,0 +1,9 @@
+//! Oracles.
+
+pub mod agreement;
+pub mod geometric;
+pub mod human;
+pub mod precheck;
+pub mod replay;
+pub mod scale;
+pub mod verdicts;
