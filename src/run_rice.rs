@@ -1,0 +1,472 @@
+//! `psps run` on the rice-serving scene: the bench's main job. PSPS against
+//! the scale oracle in rapier3d, with progress per iteration, the paper's
+//! Fig. 5 (grams against delta) and Fig. 6 (each joint, demo and learned),
+//! and every rollout in `run.rrd`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Result;
+use psps::{IterationRecord, SearchOutcome, Teacher, Trajectory};
+use psps_oracles::scale::{Attempt, ScaleConfig, ScaleOracle};
+use psps_sim::rice::{RiceScene, SettledScene};
+use serde::Serialize;
+
+use crate::exit::{bad_input, internal};
+use crate::figures;
+use crate::run::{self, DemoSource, RunArgs, RunConfig, Summary};
+use crate::scene::Located;
+
+/// The rice-serving extras of a run (`--threshold`, `--trials`, `--seed`, ...).
+#[derive(Debug, Clone)]
+pub struct RiceOptions {
+    /// Success iff target mass >= threshold x the demo's.
+    pub threshold: f64,
+    /// Judgements per candidate (repeated trials with different seeds).
+    pub trials: usize,
+    /// Seed: 0 = the settled pile as is; otherwise the pile is perturbed by it.
+    pub seed: u64,
+    /// Write `run.rrd` (rerun) with every rollout.
+    pub rerun: bool,
+    /// Do not run the safety pre-check of the delta0 candidate.
+    pub skip_precheck: bool,
+}
+
+/// `summary.json` of a rice-serving run: the common keys and the masses.
+#[derive(Debug, Clone, Serialize)]
+pub struct RiceSummary {
+    /// The keys every run writes.
+    #[serde(flatten)]
+    pub base: Summary,
+    /// Mass the demonstration delivered to the target bowl (g).
+    pub demo_mass_g: f64,
+    /// Success threshold (g): `threshold` x `demo_mass_g`.
+    pub threshold_g: f64,
+    /// The threshold fraction.
+    pub threshold: f64,
+    /// Target-bowl mass of each attempt, in query order (g; with --trials K,
+    /// the mean over the K rollouts).
+    pub masses_g: Vec<f64>,
+    /// Scale readings of each attempt (g).
+    pub scale_readings_g: Vec<f64>,
+    /// Mass the learned trajectory delivered (g; the demo's if no candidate succeeded).
+    pub learned_mass_g: f64,
+    /// Grains in the scene.
+    pub particles: usize,
+    /// Total grain mass (g).
+    pub total_mass_g: f64,
+    /// Seed of the pile perturbation (0: none).
+    pub seed: u64,
+    /// Judgements per candidate.
+    pub trials: usize,
+    /// Every rollout the oracle ran, the demonstration's first.
+    pub rollouts: Vec<Attempt>,
+    /// Wall time of settling the pile (s).
+    pub settle_wall_time_s: f64,
+    /// Simulated seconds per wall second over all rollouts.
+    pub realtime_factor: f64,
+}
+
+/// Loads the demonstration of a rice-serving run: `--demo` or the scene's.
+fn load_demo(args: &RunArgs, scene: &RiceScene) -> Result<(Trajectory, DemoSource)> {
+    if args.demo_seed.is_some() {
+        return Err(bad_input(
+            "--demo-seed: only feeding-2d draws demonstrations; give rice-serving a --demo FILE",
+        ));
+    }
+    match &args.demo {
+        Some(p) => Ok((
+            Trajectory::read(p)?,
+            DemoSource::File {
+                path: p.display().to_string(),
+            },
+        )),
+        None => {
+            let d = scene.demo().cloned().ok_or_else(|| {
+                bad_input(format!(
+                    "{}: the scene has no `demo`; give one with --demo FILE",
+                    scene.file().display()
+                ))
+            })?;
+            Ok((
+                d,
+                DemoSource::File {
+                    path: scene
+                        .file()
+                        .parent()
+                        .unwrap_or(Path::new(""))
+                        .join(&scene.config().demo)
+                        .display()
+                        .to_string(),
+                },
+            ))
+        }
+    }
+}
+
+/// Runs PSPS on a rice-serving scene.
+pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOptions) -> Result<u8> {
+    let scene = RiceScene::from_file(&loc.path)?;
+    let (demo, source) = load_demo(args, &scene)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&loc.name));
+    run::create_out_dir(&out)?;
+
+    let c = scene.config();
+    println!(
+        "psps run: scene {} ({}), demo {} ({} waypoints, {:.2} s)",
+        loc.name,
+        loc.path.display(),
+        source_path(&source),
+        demo.len(),
+        demo.duration()
+    );
+    println!(
+        "  {} grains of {} ({:.3} g each, {:.1} g in all); schedule delta0 = {} rad, growth {}, split {}; {} iterations; threshold {}% of the demo's mass{}",
+        c.particles.count,
+        c.food,
+        scene.grain_mass_g(),
+        scene.total_mass_g(),
+        figures::fmt_delta(cfg.delta0),
+        cfg.growth,
+        cfg.split,
+        cfg.iterations,
+        opts.threshold * 100.0,
+        if opts.trials > 1 {
+            format!("; {} trials per candidate", opts.trials)
+        } else {
+            String::new()
+        }
+    );
+
+    if opts.skip_precheck {
+        println!("  pre-check of delta0 skipped (--skip-precheck)");
+    } else {
+        let t = Instant::now();
+        let pc = psps_oracles::precheck::Prechecker::new(
+            &psps_sim::robot::RobotModel::from_urdf_file(
+                scene
+                    .file()
+                    .parent()
+                    .unwrap_or(Path::new(""))
+                    .join(&scene.config().urdf),
+            )?,
+            scene.geometry(),
+            &demo,
+            &psps_oracles::precheck::PrecheckLimits::default(),
+        )
+        .map_err(|e| bad_input(format!("pre-check: {e}")))?;
+        let cand = pc
+            .candidate(cfg.delta0)
+            .map_err(|e| internal("pre-check: computing the delta0 candidate", e))?;
+        let report = pc
+            .check(&cand)
+            .map_err(|e| bad_input(format!("pre-check: {e}")))?;
+        if !report.safe {
+            eprintln!(
+                "pre-check of the delta0 = {} rad candidate FAILED: not running it (use --skip-precheck to run anyway; `psps precheck --scene {} --delta {}` for the report):",
+                cfg.delta0,
+                loc.name,
+                cfg.delta0
+            );
+            for l in report.lines() {
+                eprintln!("  {l}");
+            }
+            return Ok(crate::exit::FAILURE);
+        }
+        println!(
+            "  pre-check of the delta0 = {} rad candidate: safe ({:.2} s)",
+            figures::fmt_delta(cfg.delta0),
+            t.elapsed().as_secs_f64()
+        );
+    }
+
+    let t_settle = Instant::now();
+    let settled: SettledScene = scene.settle(0);
+    let settle_wall = t_settle.elapsed().as_secs_f64();
+    println!(
+        "  settled the pile in {:.2} s wall ({:.2} s simulated{})",
+        settle_wall,
+        settled.report.sim_time_s,
+        if settled.report.settled {
+            ""
+        } else {
+            ", hit the cap before every grain slept"
+        }
+    );
+
+    #[cfg(feature = "rerun")]
+    let rec = if opts.rerun {
+        Some(crate::rrd::open(&out.join("run.rrd"), "psps_run")?)
+    } else {
+        None
+    };
+
+    let start = Instant::now();
+    let progress = |a: &Attempt, _r: &psps_sim::rice::RolloutRecord| {
+        let what = match a.iteration {
+            None => "demo".to_string(),
+            Some(i) => format!("iter {}/{}", i + 1, cfg.iterations),
+        };
+        println!(
+            "  {what:<10} delta = {:>8} rad  {:>7.2} g in the target (scale {:>7.2} g)  {:<7}  {:>7.1} s  {}",
+            figures::fmt_delta(a.delta),
+            a.summary.target_mass_g,
+            a.summary.scale_target_g,
+            if a.success { "success" } else { "FAILURE" },
+            start.elapsed().as_secs_f64(),
+            a.reason
+        );
+    };
+    let perturb = (opts.seed != 0).then_some(opts.seed);
+    let oracle = ScaleOracle::with_settled(
+        settled,
+        demo.clone(),
+        ScaleConfig {
+            threshold: opts.threshold,
+            pile_seed: 0,
+            perturb_seed: perturb,
+        },
+    )
+    .with_hook(Box::new(progress));
+    #[cfg(feature = "rerun")]
+    let oracle = match &rec {
+        Some(r) => oracle.with_rerun(r),
+        None => oracle,
+    };
+    let mut oracle = oracle;
+    let demo_mass = oracle
+        .demo_mass_g(perturb)
+        .map_err(|e| bad_input(format!("{}: {e}", source_path(&source))))?;
+
+    let mut schedule = cfg.schedule()?;
+    let mut iter_log = |r: &IterationRecord| {
+        #[cfg(feature = "rerun")]
+        if let Some(rec) = &rec {
+            crate::rrd::log_iteration(rec, r);
+        }
+        let _ = r;
+    };
+    let outcome: SearchOutcome = if opts.trials > 1 {
+        let mut t = psps::RepeatedTrials::new(&mut oracle, opts.trials, opts.seed)
+            .map_err(run::flag_error)?;
+        psps::search(
+            &demo,
+            &cfg.search_config(),
+            &mut schedule,
+            &mut t,
+            &mut iter_log,
+        )?
+    } else {
+        psps::search(
+            &demo,
+            &cfg.search_config(),
+            &mut schedule,
+            &mut oracle,
+            &mut iter_log,
+        )?
+    };
+    let wall = start.elapsed().as_secs_f64();
+
+    let base = run::summarize(
+        &loc.name,
+        crate::scene::RICE_SERVING,
+        &loc.path,
+        &demo,
+        source,
+        "rad",
+        &oracle.name(),
+        cfg,
+        &outcome,
+        wall + settle_wall,
+    );
+    let mass_of = |r: &IterationRecord, key: &str| {
+        r.verdict
+            .measurements
+            .get(&format!("{key}_mean"))
+            .or_else(|| r.verdict.measurements.get(key))
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    let masses: Vec<f64> = outcome
+        .history
+        .iter()
+        .map(|r| mass_of(r, "target_mass_g"))
+        .collect();
+    let readings: Vec<f64> = outcome
+        .history
+        .iter()
+        .map(|r| mass_of(r, "scale_reading_g"))
+        .collect();
+    let learned_mass = outcome
+        .best_record()
+        .map_or(demo_mass, |r| mass_of(r, "target_mass_g"));
+    let attempts = oracle.attempts().to_vec();
+    let (sim_s, wall_s) = attempts.iter().fold((0.0, 0.0), |(a, b), x| {
+        (a + x.summary.sim_time_s, b + x.summary.wall_time_s)
+    });
+    let summary = RiceSummary {
+        base,
+        demo_mass_g: demo_mass,
+        threshold_g: opts.threshold * demo_mass,
+        threshold: opts.threshold,
+        masses_g: masses.clone(),
+        scale_readings_g: readings,
+        learned_mass_g: learned_mass,
+        particles: scene.config().particles.count,
+        total_mass_g: scene.total_mass_g(),
+        seed: opts.seed,
+        trials: opts.trials,
+        rollouts: attempts,
+        settle_wall_time_s: settle_wall,
+        realtime_factor: if wall_s > 0.0 { sim_s / wall_s } else { 0.0 },
+    };
+    write_outputs(&out, &summary, &outcome, &demo)?;
+    drop(oracle);
+    #[cfg(feature = "rerun")]
+    if let Some(r) = rec {
+        crate::rrd::close(r, &out.join("run.rrd"))?;
+    }
+
+    let s = &summary.base;
+    println!(
+        "  bracket [{}, {}] rad; learned delta {}; roughness {:.4} -> {:.4} (x{:.1}); delivered {:.2} g (demo {:.2} g, threshold {:.2} g); {:.1} s",
+        figures::fmt_delta(s.bracket.0),
+        s.bracket.1.map_or("?".into(), figures::fmt_delta),
+        s.best_delta.map_or("none (the demo)".into(), figures::fmt_delta),
+        s.demo_cost,
+        s.learned_cost,
+        s.cost_ratio.unwrap_or(f64::NAN),
+        summary.learned_mass_g,
+        summary.demo_mass_g,
+        summary.threshold_g,
+        s.wall_time_s
+    );
+    println!("  wrote {}", out.display());
+    Ok(crate::exit::OK)
+}
+
+fn source_path(s: &DemoSource) -> String {
+    match s {
+        DemoSource::File { path } => path.clone(),
+        DemoSource::Generated { seed } => format!("generated (seed {seed})"),
+    }
+}
+
+fn write_outputs(
+    out: &Path,
+    summary: &RiceSummary,
+    outcome: &SearchOutcome,
+    demo: &Trajectory,
+) -> Result<()> {
+    run::write_records(out, &summary.base, outcome)?;
+    // summary.json again, with the rice keys (write_records wrote the common ones).
+    let p = out.join("summary.json");
+    let text = serde_json::to_string_pretty(summary)
+        .map_err(|e| internal("serializing summary.json", e))?;
+    std::fs::write(&p, text + "\n").map_err(|e| internal(format!("writing {}", p.display()), e))?;
+    let points: Vec<crate::figures_rice::MassPoint> = outcome
+        .history
+        .iter()
+        .zip(&summary.masses_g)
+        .map(|(r, &m)| crate::figures_rice::MassPoint {
+            delta: r.delta,
+            grams: m,
+            success: r.verdict.success,
+        })
+        .collect();
+    crate::figures_rice::write_fig5(
+        &points,
+        summary.threshold_g,
+        summary.demo_mass_g,
+        outcome.best_delta,
+        &out.join("fig5.png"),
+        &out.join("fig5.svg"),
+    )?;
+    crate::figures_rice::write_fig6(
+        demo,
+        &outcome.best,
+        &out.join("fig6.png"),
+        &out.join("fig6.svg"),
+    )?;
+    Ok(())
+}
+
+/// Settled piles, by scene file and food, shared by the runs of a sweep
+/// (settling is the expensive part; each rollout restores a clone).
+static SETTLED: std::sync::OnceLock<
+    std::sync::Mutex<std::collections::BTreeMap<String, SettledScene>>,
+> = std::sync::OnceLock::new();
+
+fn settled_for(path: &Path, food: Option<&str>) -> std::result::Result<SettledScene, String> {
+    let key = format!("{}|{}", path.display(), food.unwrap_or(""));
+    let cache = SETTLED.get_or_init(Default::default);
+    if let Some(s) = cache
+        .lock()
+        .map_err(|_| "settled-pile cache poisoned".to_string())?
+        .get(&key)
+    {
+        return Ok(s.clone());
+    }
+    let mut cfg = psps_sim::rice::SceneConfig::from_file(path).map_err(|e| e.to_string())?;
+    if let Some(f) = food {
+        cfg.food = f.to_string();
+        cfg.validate(path).map_err(|e| e.to_string())?;
+    }
+    let scene = RiceScene::from_config(cfg, path).map_err(|e| e.to_string())?;
+    let settled = scene.settle(0);
+    cache
+        .lock()
+        .map_err(|_| "settled-pile cache poisoned".to_string())?
+        .insert(key, settled.clone());
+    Ok(settled)
+}
+
+/// One sweep run on a rice-serving scene: the scene's demonstration, the
+/// pile perturbed by the run's seed (0: as settled), the scale oracle.
+pub fn sweep_run(
+    loc: &Located,
+    spec: &crate::sweep::RunSpec,
+    cfg: &psps::SearchConfig,
+    delta0: f64,
+) -> std::result::Result<crate::sweep::RunOutcome, String> {
+    let settled = settled_for(&loc.path, spec.food.as_deref())?;
+    let demo = settled
+        .scene()
+        .demo()
+        .cloned()
+        .ok_or_else(|| format!("{}: the scene has no `demo`", loc.path.display()))?;
+    let perturb = (spec.seed != 0).then_some(spec.seed);
+    let mut oracle = ScaleOracle::with_settled(
+        settled,
+        demo.clone(),
+        ScaleConfig {
+            threshold: 0.5,
+            pile_seed: 0,
+            perturb_seed: perturb,
+        },
+    );
+    oracle.demo_mass_g(perturb).map_err(|e| e.to_string())?;
+    let mut schedule = crate::sweep::exec::schedule_for(spec, delta0, &demo, cfg)?;
+    let outcome = if spec.trials > 1 {
+        let mut t = psps::RepeatedTrials::new(&mut oracle, spec.trials, spec.seed)
+            .map_err(|e| e.to_string())?;
+        psps::search(&demo, cfg, schedule.as_mut(), &mut t, &mut |_| {})
+    } else {
+        psps::search(&demo, cfg, schedule.as_mut(), &mut oracle, &mut |_| {})
+    }
+    .map_err(|e| e.to_string())?;
+    let mass = outcome
+        .best_record()
+        .and_then(|r| {
+            r.verdict
+                .measurements
+                .get("target_mass_g_mean")
+                .or_else(|| r.verdict.measurements.get("target_mass_g"))
+                .copied()
+        })
+        .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
+    Ok(crate::sweep::exec::outcome_row(&outcome, mass))
+}

@@ -1,0 +1,144 @@
+//! The sweep's executor over the bench's real tasks: feeding-2d (a fresh
+//! hand-drawn demonstration per seed, the geometric oracle) and rice-serving
+//! (the bundled demonstration, the pile perturbed by the seed, the scale
+//! oracle).
+
+use psps::{
+    DistanceConfig, Feedback, PaperSchedule, ProbabilisticBisection, Schedule, SearchConfig,
+    SearchOutcome, SmootherKind, Teacher, Trajectory,
+};
+use psps_oracles::geometric::GeometricOracle;
+use psps_sim::feeding2d;
+
+use super::grid::RunSpec;
+use super::store::RunOutcome;
+use super::Executor;
+use crate::scene::{self, Scene};
+
+/// Probability that the teacher's verdict is right, assumed by the
+/// probabilistic-bisection schedule in sweeps.
+pub const PBISECT_P: f64 = 0.9;
+
+/// Runs sweep runs on the scenes in `scenes/` (or given by path).
+#[derive(Debug, Default)]
+pub struct BenchExecutor;
+
+fn load(spec: &RunSpec) -> Result<(scene::Located, Scene), String> {
+    let loc = scene::locate(&spec.scene).map_err(|e| format!("{e:#}"))?;
+    let s = scene::load(&loc).map_err(|e| format!("{e:#}"))?;
+    Ok((loc, s))
+}
+
+fn search_config(spec: &RunSpec) -> SearchConfig {
+    SearchConfig {
+        iterations: spec.iterations,
+        smoother: if spec.smoother == "discrete" {
+            SmootherKind::Discrete
+        } else {
+            SmootherKind::Spline
+        },
+        distance: DistanceConfig::default(),
+        feedback: if spec.feedback == "temporal" {
+            Feedback::temporal()
+        } else {
+            Feedback::None
+        },
+    }
+}
+
+/// The largest useful delta: the RMS deviation of the least-squares line
+/// (past it every candidate is that line).
+pub fn line_delta(demo: &Trajectory, cfg: &SearchConfig) -> Result<f64, String> {
+    let w = psps::weights(demo.times(), &cfg.distance);
+    let (line, _) = psps::candidate(demo, f64::MAX.sqrt() / 1e3, &w, cfg.smoother)
+        .map_err(|e| e.to_string())?;
+    Ok(psps::rms_deviation(demo, &line, &w))
+}
+
+/// The schedule a run asks for.
+pub fn schedule_for(
+    spec: &RunSpec,
+    delta0: f64,
+    demo: &Trajectory,
+    cfg: &SearchConfig,
+) -> Result<Box<dyn Schedule>, String> {
+    Ok(match spec.schedule.as_str() {
+        "pbisect" => {
+            let dmax = line_delta(demo, cfg)?;
+            Box::new(
+                ProbabilisticBisection::new(dmax, PBISECT_P)
+                    .and_then(|s| s.with_first_query(delta0.min(dmax / 2.0)))
+                    .map_err(|e| e.to_string())?,
+            )
+        }
+        _ => Box::new(
+            PaperSchedule::new(delta0, spec.growth, spec.split).map_err(|e| e.to_string())?,
+        ),
+    })
+}
+
+/// The sweep row of a finished search.
+pub fn outcome_row(o: &SearchOutcome, final_mass_g: Option<f64>) -> RunOutcome {
+    let successes: Vec<bool> = o.history.iter().map(|r| r.verdict.success).collect();
+    let best = o.best_fd_cost();
+    RunOutcome {
+        deltas: o.history.iter().map(|r| r.delta).collect(),
+        bracket_lo: o.bracket.0,
+        bracket_hi: o.bracket.1,
+        best_delta: o.best_delta,
+        demo_cost: o.demo_fd_cost,
+        best_cost: best,
+        cost_ratio: if best > 0.0 {
+            o.demo_fd_cost / best
+        } else {
+            1.0
+        },
+        failures: successes.iter().filter(|s| !**s).count(),
+        queries_to_first_failure: successes.iter().position(|s| !*s).map(|i| i + 1),
+        successes,
+        final_mass_g,
+        error: None,
+    }
+}
+
+impl Executor for BenchExecutor {
+    fn validate(&self, spec: &RunSpec) -> Result<(), String> {
+        let (_, s) = load(spec)?;
+        if matches!(s, Scene::Feeding2d(_)) && spec.food.is_some() {
+            return Err("--food: only rice-serving scenes have food presets".into());
+        }
+        Ok(())
+    }
+
+    fn execute(&self, spec: &RunSpec) -> Result<RunOutcome, String> {
+        let (loc, s) = load(spec)?;
+        let cfg = search_config(spec);
+        let delta0 = spec.delta0.unwrap_or_else(|| s.delta0());
+        match s {
+            Scene::Feeding2d(scene) => {
+                let demo = feeding2d::generate_demo(&scene, spec.seed);
+                let mut schedule = schedule_for(spec, delta0, &demo, &cfg)?;
+                let oracle = GeometricOracle::new(scene.world.clone());
+                let outcome = if spec.trials > 1 {
+                    let mut t = psps::RepeatedTrials::new(oracle, spec.trials, spec.seed)
+                        .map_err(|e| e.to_string())?;
+                    search(&demo, &cfg, schedule.as_mut(), &mut t)?
+                } else {
+                    let mut t = oracle;
+                    search(&demo, &cfg, schedule.as_mut(), &mut t)?
+                };
+                Ok(outcome_row(&outcome, None))
+            }
+            Scene::RiceServing { .. } => crate::run_rice::sweep_run(&loc, spec, &cfg, delta0),
+        }
+    }
+}
+
+fn search(
+    demo: &Trajectory,
+    cfg: &SearchConfig,
+    schedule: &mut dyn Schedule,
+    teacher: &mut dyn Teacher,
+) -> Result<SearchOutcome, String> {
+    psps::search(demo, cfg, schedule, teacher, &mut |_| {}).map_err(|e| e.to_string())
+}

@@ -1,0 +1,646 @@
+//! Sweep grids: the parameter lists a researcher wants to compare, their cross
+//! product as runs with stable ids, and shards of it.
+//!
+//! A grid comes from a TOML file (`--grid FILE`) or from flags; a key given in
+//! both is an error (it would be silently ambiguous otherwise). Every key takes
+//! one value or a list; `seeds` also takes a half-open range `"A..B"`.
+//!
+//! ```toml
+//! scene = "feeding-2d"            # or a list, or a path to a scene file
+//! schedule = ["paper", "pbisect"] # the paper's doubling + bisection; probabilistic bisection
+//! delta0 = [2.5, 5, 10]           # omit for the scene's default
+//! growth = [2, 3]
+//! split = 0.5
+//! iterations = 6
+//! feedback = ["none", "temporal"]
+//! trials = 1
+//! smoother = "spline"
+//! food = "rice"                   # rice-serving only
+//! seeds = "0..16"                 # 16 seeds, 0 to 15
+//! ```
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+/// Why a grid or a shard spec is not usable. Each names the key or flag.
+#[derive(Debug, thiserror::Error)]
+pub enum GridError {
+    /// A value that does not parse or is out of range.
+    #[error("{key}: {message}")]
+    Value {
+        /// The grid key or flag (e.g. `--growth`, `grid.toml: growth`).
+        key: String,
+        /// What was expected.
+        message: String,
+    },
+    /// The grid has no runs.
+    #[error("the grid is empty: {0}")]
+    Empty(String),
+    /// The TOML does not parse.
+    #[error("{file}: {message}")]
+    Toml {
+        /// The grid file.
+        file: String,
+        /// toml's message, with line and column.
+        message: String,
+    },
+}
+
+fn value_err(key: &str, message: impl Into<String>) -> GridError {
+    GridError::Value {
+        key: key.to_string(),
+        message: message.into(),
+    }
+}
+
+/// One run of a sweep: every parameter fixed. `delta0 = None` means the
+/// scene's default; `food = None` the scene's default food.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// Scene name or path.
+    pub scene: String,
+    /// `paper` (doubling then bisection) or `pbisect` (probabilistic bisection).
+    pub schedule: String,
+    /// First delta (rad or px), or the scene's default.
+    pub delta0: Option<f64>,
+    /// Growth factor while no failure is known.
+    pub growth: f64,
+    /// Split ratio of the bisection (0.5 = midpoint).
+    pub split: f64,
+    /// Learning steps (teacher queries).
+    pub iterations: usize,
+    /// `none` or `temporal`.
+    pub feedback: String,
+    /// Judgements per candidate (repeated trials); 1 = a single judgement.
+    pub trials: usize,
+    /// `spline` or `discrete`.
+    pub smoother: String,
+    /// Food preset (rice-serving), or the scene's default.
+    pub food: Option<String>,
+    /// Seed: a fresh demonstration on feeding-2d, a perturbed pile on rice-serving.
+    pub seed: u64,
+}
+
+impl RunSpec {
+    /// The canonical text of every parameter but the seed, in a fixed order:
+    /// the schedule key that `psps merge` groups seeds by.
+    pub fn schedule_key(&self) -> String {
+        let d0 = self.delta0.map_or("default".to_string(), |d| d.to_string());
+        let food = self.food.clone().unwrap_or_else(|| "default".into());
+        format!(
+            "scene={};schedule={};delta0={};growth={};split={};iterations={};feedback={};trials={};smoother={};food={}",
+            self.scene,
+            self.schedule,
+            d0,
+            self.growth,
+            self.split,
+            self.iterations,
+            self.feedback,
+            self.trials,
+            self.smoother,
+            food
+        )
+    }
+
+    /// The canonical text of every parameter (the schedule key and the seed).
+    pub fn canonical(&self) -> String {
+        format!("{};seed={}", self.schedule_key(), self.seed)
+    }
+
+    /// The run's stable id: FNV-1a 64 of [`RunSpec::canonical`], 16 hex digits.
+    /// It depends only on the parameters, never on the machine or the order.
+    pub fn id(&self) -> String {
+        format!("{:016x}", fnv1a(self.canonical().as_bytes()))
+    }
+}
+
+/// FNV-1a, 64 bit: a fixed, documented hash (stable across machines and Rust
+/// versions, unlike `std`'s `DefaultHasher`).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// The parameter lists of a sweep. The runs are their cross product.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    /// Scene names or paths.
+    pub scene: Vec<String>,
+    /// Schedules.
+    pub schedule: Vec<String>,
+    /// First deltas (`None` = the scene's default).
+    pub delta0: Vec<Option<f64>>,
+    /// Growth factors.
+    pub growth: Vec<f64>,
+    /// Split ratios.
+    pub split: Vec<f64>,
+    /// Iteration counts.
+    pub iterations: Vec<usize>,
+    /// Feedback modes.
+    pub feedback: Vec<String>,
+    /// Trials per candidate.
+    pub trials: Vec<usize>,
+    /// Smoothers.
+    pub smoother: Vec<String>,
+    /// Food presets (`None` = the scene's default).
+    pub food: Vec<Option<String>>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+}
+
+/// Raw grid values as strings, from flags or a TOML file, before parsing.
+/// Keys: see [`KEYS`].
+pub type RawGrid = BTreeMap<String, Vec<String>>;
+
+/// The keys a grid may set.
+pub const KEYS: [&str; 11] = [
+    "scene",
+    "schedule",
+    "delta0",
+    "growth",
+    "split",
+    "iterations",
+    "feedback",
+    "trials",
+    "smoother",
+    "food",
+    "seeds",
+];
+
+/// Parses a grid TOML file's text into raw values.
+pub fn raw_from_toml(text: &str, file: &str) -> Result<RawGrid, GridError> {
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| GridError::Toml {
+        file: file.to_string(),
+        message: e.to_string(),
+    })?;
+    let mut raw = RawGrid::new();
+    for (key, value) in table {
+        let k = format!("{file}: {key}");
+        if !KEYS.contains(&key.as_str()) {
+            return Err(value_err(
+                &k,
+                format!("unknown key; expected one of {}", KEYS.join(", ")),
+            ));
+        }
+        let scalar = |v: &toml::Value| -> Result<String, GridError> {
+            match v {
+                toml::Value::String(s) => Ok(s.clone()),
+                toml::Value::Integer(i) => Ok(i.to_string()),
+                toml::Value::Float(f) => Ok(f.to_string()),
+                toml::Value::Boolean(b) => Ok(b.to_string()),
+                other => Err(value_err(
+                    &k,
+                    format!("expected a number, a string or a list of them, found {other}"),
+                )),
+            }
+        };
+        let values = match &value {
+            toml::Value::Array(items) => items.iter().map(scalar).collect::<Result<Vec<_>, _>>()?,
+            v => vec![scalar(v)?],
+        };
+        raw.insert(key, values);
+    }
+    Ok(raw)
+}
+
+/// Splits a flag's comma-separated list (`0.05,0.1,0.2`).
+pub fn split_list(text: &str) -> Vec<String> {
+    text.split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect()
+}
+
+/// Parses a seed list: integers and half-open ranges `A..B` (`0..16` = 0 to 15).
+pub fn parse_seeds(key: &str, values: &[String]) -> Result<Vec<u64>, GridError> {
+    let mut seeds = Vec::new();
+    for v in values {
+        if let Some((a, b)) = v.split_once("..") {
+            let a: u64 = a.trim().parse().map_err(|_| {
+                value_err(
+                    key,
+                    format!("`{v}`: expected a range A..B of whole numbers"),
+                )
+            })?;
+            let b: u64 = b.trim().parse().map_err(|_| {
+                value_err(
+                    key,
+                    format!("`{v}`: expected a range A..B of whole numbers"),
+                )
+            })?;
+            if b <= a {
+                return Err(value_err(
+                    key,
+                    format!("`{v}`: the range is empty (A..B is half-open: B must exceed A)"),
+                ));
+            }
+            seeds.extend(a..b);
+        } else {
+            seeds.push(v.trim().parse().map_err(|_| {
+                value_err(
+                    key,
+                    format!("`{v}`: expected a whole number or a range A..B"),
+                )
+            })?);
+        }
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for s in &seeds {
+        if !seen.insert(*s) {
+            return Err(value_err(key, format!("seed {s} is listed twice")));
+        }
+    }
+    Ok(seeds)
+}
+
+fn parse_f64s(
+    key: &str,
+    values: &[String],
+    check: impl Fn(f64) -> Result<(), String>,
+) -> Result<Vec<f64>, GridError> {
+    values
+        .iter()
+        .map(|v| {
+            let x: f64 = v
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| value_err(key, format!("`{v}`: expected a finite number")))?;
+            check(x).map_err(|m| value_err(key, format!("`{v}`: {m}")))?;
+            Ok(x)
+        })
+        .collect()
+}
+
+fn parse_usizes(key: &str, values: &[String]) -> Result<Vec<usize>, GridError> {
+    values
+        .iter()
+        .map(|v| {
+            v.parse::<usize>()
+                .ok()
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| value_err(key, format!("`{v}`: expected a whole number >= 1")))
+        })
+        .collect()
+}
+
+fn parse_choices(key: &str, values: &[String], allowed: &[&str]) -> Result<Vec<String>, GridError> {
+    values
+        .iter()
+        .map(|v| {
+            if allowed.contains(&v.as_str()) {
+                Ok(v.clone())
+            } else {
+                Err(value_err(
+                    key,
+                    format!("`{v}`: expected one of {}", allowed.join(", ")),
+                ))
+            }
+        })
+        .collect()
+}
+
+fn no_dupes<T: PartialEq + fmt::Debug>(key: &str, values: &[T]) -> Result<(), GridError> {
+    for (i, v) in values.iter().enumerate() {
+        if values[..i].contains(v) {
+            return Err(value_err(key, format!("{v:?} is listed twice")));
+        }
+    }
+    Ok(())
+}
+
+impl Grid {
+    /// Resolves raw values into a grid; `label` prefixes keys in messages
+    /// (e.g. `--` for flags). Missing keys take the defaults: scene
+    /// `feeding-2d`, schedule `paper`, the scene's delta0, growth 2, split
+    /// 0.5, 6 iterations, no feedback, 1 trial, the spline smoother, the
+    /// scene's food, seed 0.
+    pub fn from_raw(raw: &RawGrid, label: &dyn Fn(&str) -> String) -> Result<Self, GridError> {
+        let get = |k: &str| raw.get(k).filter(|v| !v.is_empty());
+        let one = |k: &str, d: &str| get(k).cloned().unwrap_or_else(|| vec![d.to_string()]);
+        for (k, v) in raw {
+            if v.is_empty() {
+                return Err(GridError::Empty(format!("{} has no values", label(k))));
+            }
+        }
+        let scene = one("scene", "feeding-2d");
+        let schedule = parse_choices(
+            &label("schedule"),
+            &one("schedule", "paper"),
+            &["paper", "pbisect"],
+        )?;
+        let delta0 = match get("delta0") {
+            None => vec![None],
+            Some(v) => parse_f64s(&label("delta0"), v, |x| {
+                if x > 0.0 {
+                    Ok(())
+                } else {
+                    Err("delta0 must be > 0".into())
+                }
+            })?
+            .into_iter()
+            .map(Some)
+            .collect(),
+        };
+        let growth = parse_f64s(&label("growth"), &one("growth", "2"), |x| {
+            if x > 1.0 {
+                Ok(())
+            } else {
+                Err("growth must be > 1".into())
+            }
+        })?;
+        let split = parse_f64s(&label("split"), &one("split", "0.5"), |x| {
+            if x > 0.0 && x < 1.0 {
+                Ok(())
+            } else {
+                Err("split must be in (0, 1)".into())
+            }
+        })?;
+        let iterations = parse_usizes(&label("iterations"), &one("iterations", "6"))?;
+        let feedback = parse_choices(
+            &label("feedback"),
+            &one("feedback", "none"),
+            &["none", "temporal"],
+        )?;
+        let trials = parse_usizes(&label("trials"), &one("trials", "1"))?;
+        let smoother = parse_choices(
+            &label("smoother"),
+            &one("smoother", "spline"),
+            &["spline", "discrete"],
+        )?;
+        let food = match get("food") {
+            None => vec![None],
+            Some(v) => v.iter().cloned().map(Some).collect(),
+        };
+        let seeds = parse_seeds(&label("seeds"), &one("seeds", "0"))?;
+        let grid = Self {
+            scene,
+            schedule,
+            delta0,
+            growth,
+            split,
+            iterations,
+            feedback,
+            trials,
+            smoother,
+            food,
+            seeds,
+        };
+        no_dupes(&label("scene"), &grid.scene)?;
+        no_dupes(&label("schedule"), &grid.schedule)?;
+        no_dupes(&label("delta0"), &grid.delta0)?;
+        no_dupes(&label("growth"), &grid.growth)?;
+        no_dupes(&label("split"), &grid.split)?;
+        no_dupes(&label("iterations"), &grid.iterations)?;
+        no_dupes(&label("feedback"), &grid.feedback)?;
+        no_dupes(&label("trials"), &grid.trials)?;
+        no_dupes(&label("smoother"), &grid.smoother)?;
+        no_dupes(&label("food"), &grid.food)?;
+        Ok(grid)
+    }
+
+    /// The cross product, in a fixed nested order (scene outermost, seed
+    /// innermost).
+    pub fn runs(&self) -> Vec<RunSpec> {
+        let mut out = Vec::new();
+        for scene in &self.scene {
+            for schedule in &self.schedule {
+                for &delta0 in &self.delta0 {
+                    for &growth in &self.growth {
+                        for &split in &self.split {
+                            for &iterations in &self.iterations {
+                                for feedback in &self.feedback {
+                                    for &trials in &self.trials {
+                                        for smoother in &self.smoother {
+                                            for food in &self.food {
+                                                for &seed in &self.seeds {
+                                                    out.push(RunSpec {
+                                                        scene: scene.clone(),
+                                                        schedule: schedule.clone(),
+                                                        delta0,
+                                                        growth,
+                                                        split,
+                                                        iterations,
+                                                        feedback: feedback.clone(),
+                                                        trials,
+                                                        smoother: smoother.clone(),
+                                                        food: food.clone(),
+                                                        seed,
+                                                    });
+                                                }
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// A fingerprint of the whole grid (FNV-1a of the sorted run ids), stored
+    /// in the output folder so a resumed sweep can tell it is the same grid.
+    pub fn fingerprint(&self) -> String {
+        let mut ids: Vec<String> = self.runs().iter().map(RunSpec::id).collect();
+        ids.sort();
+        format!("{:016x}", fnv1a(ids.join("\n").as_bytes()))
+    }
+}
+
+/// A share of the runs: `K/N`, shard K (1-based) of N.
+///
+/// The promise: run `r` belongs to shard `1 + (fnv1a(r.id()) mod N)`. The
+/// assignment depends only on the run's parameters (never on the machine, the
+/// order of the grid or the other runs), the N shards are disjoint and their
+/// union is the whole grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, 1..=count.
+    pub index: u64,
+    /// Number of shards, >= 1.
+    pub count: u64,
+}
+
+impl FromStr for Shard {
+    type Err = GridError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let err = |m: &str| value_err("--shard", format!("`{s}`: {m}"));
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| err("expected K/N, e.g. 1/4 (shard K of N, K from 1 to N)"))?;
+        let k: u64 = k
+            .trim()
+            .parse()
+            .map_err(|_| err("K must be a whole number"))?;
+        let n: u64 = n
+            .trim()
+            .parse()
+            .map_err(|_| err("N must be a whole number"))?;
+        if n == 0 {
+            return Err(err("N must be at least 1"));
+        }
+        if k == 0 || k > n {
+            return Err(err(
+                "K must be between 1 and N (shards are numbered from 1)",
+            ));
+        }
+        Ok(Self { index: k, count: n })
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl Shard {
+    /// Whether `run` belongs to this shard.
+    pub fn contains(&self, run: &RunSpec) -> bool {
+        let id = u64::from_str_radix(&run.id(), 16).expect("ids are 16 hex digits");
+        1 + fnv1a(&id.to_le_bytes()) % self.count == self.index
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn raw(pairs: &[(&str, &str)]) -> RawGrid {
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), split_list(v)))
+            .collect()
+    }
+
+    fn flag(k: &str) -> String {
+        format!("--{k}")
+    }
+
+    #[test]
+    fn cross_product_counts_and_half_open_seeds() {
+        let g = Grid::from_raw(
+            &raw(&[
+                ("delta0", "0.05,0.1,0.2"),
+                ("growth", "2,3"),
+                ("seeds", "0..16"),
+            ]),
+            &flag,
+        )
+        .unwrap();
+        assert_eq!(g.seeds, (0..16).collect::<Vec<_>>());
+        let runs = g.runs();
+        assert_eq!(runs.len(), 3 * 2 * 16);
+        let mut ids: Vec<String> = runs.iter().map(RunSpec::id).collect();
+        ids.sort();
+        ids.dedup();
+        assert_eq!(ids.len(), runs.len(), "ids are unique");
+    }
+
+    #[test]
+    fn id_is_stable_and_documented() {
+        // The id is FNV-1a of the canonical text: recompute it independently.
+        let r = RunSpec {
+            scene: "feeding-2d".into(),
+            schedule: "paper".into(),
+            delta0: Some(5.0),
+            growth: 2.0,
+            split: 0.5,
+            iterations: 6,
+            feedback: "none".into(),
+            trials: 1,
+            smoother: "spline".into(),
+            food: None,
+            seed: 3,
+        };
+        assert_eq!(
+            r.canonical(),
+            "scene=feeding-2d;schedule=paper;delta0=5;growth=2;split=0.5;iterations=6;feedback=none;trials=1;smoother=spline;food=default;seed=3"
+        );
+        // FNV-1a test vectors: "" and "a".
+        assert_eq!(fnv1a(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(r.id().len(), 16);
+    }
+
+    #[test]
+    fn bad_values_name_the_key() {
+        for (k, v, want) in [
+            ("growth", "1", "--growth"),
+            ("delta0", "-1", "--delta0"),
+            ("split", "1.5", "--split"),
+            ("iterations", "0", "--iterations"),
+            ("seeds", "5..5", "--seeds"),
+            ("seeds", "x", "--seeds"),
+            ("feedback", "sometimes", "--feedback"),
+            ("growth", "2,2", "--growth"),
+        ] {
+            let e = Grid::from_raw(&raw(&[(k, v)]), &flag)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "{k}={v}: {e}");
+        }
+    }
+
+    #[test]
+    fn toml_grid_parses_and_rejects_unknown_keys() {
+        let r = raw_from_toml(
+            "delta0 = [2.5, 5]\nseeds = \"0..3\"\nfeedback = \"temporal\"\n",
+            "g.toml",
+        )
+        .unwrap();
+        let g = Grid::from_raw(&r, &|k| format!("g.toml: {k}")).unwrap();
+        assert_eq!(g.runs().len(), 6);
+        let e = raw_from_toml("delta = 3\n", "g.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("g.toml: delta") && e.contains("unknown key"),
+            "{e}"
+        );
+        let e = raw_from_toml("delta0 = [\n", "g.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("g.toml:"), "{e}");
+    }
+
+    #[test]
+    fn shard_specs() {
+        assert_eq!(
+            "2/4".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 4 }
+        );
+        for bad in ["3/2", "0/4", "1/0", "x/2", "12", ""] {
+            let e = bad.parse::<Shard>().unwrap_err().to_string();
+            assert!(e.contains("--shard"), "{bad}: {e}");
+        }
+    }
+
+    proptest! {
+        /// The N shards are disjoint and cover the grid, for any grid and N.
+        #[test]
+        fn shards_partition_the_grid(n in 1u64..9, nseeds in 1u64..40, ngrowth in 1usize..4) {
+            let growth: Vec<String> = (0..ngrowth).map(|i| (2.0 + i as f64).to_string()).collect();
+            let g = Grid::from_raw(
+                &raw(&[("growth", &growth.join(",")), ("seeds", &format!("0..{nseeds}"))]),
+                &flag,
+            ).unwrap();
+            let runs = g.runs();
+            for r in &runs {
+                let owners = (1..=n).filter(|&k| Shard { index: k, count: n }.contains(r)).count();
+                prop_assert_eq!(owners, 1);
+            }
+        }
+    }
+}

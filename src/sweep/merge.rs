@@ -1,0 +1,309 @@
+//! `psps merge DIR...`: combines sweep folders (shards, or resumed pieces)
+//! into `summary.csv`, one row per schedule aggregated over its seeds, and
+//! figures of the cost ratio and the failures per schedule.
+//!
+//! The rows are grouped by [`RunSpec::schedule_key`] and sorted by it; inside a
+//! group the runs are taken in id order, so sharded-then-merged and whole
+//! give the same bytes.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use super::grid::RunSpec;
+use super::store::{read_rows, RunRow, StoreError};
+
+/// `psps merge`: the flags.
+#[derive(Debug, Args, Clone)]
+pub struct MergeArgs {
+    /// Sweep output folders (each with a runs.jsonl).
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write summary.csv and the figures.
+    #[arg(long, value_name = "DIR", default_value = "out/merged")]
+    pub out: PathBuf,
+}
+
+/// Bad input to a merge (exit code 2).
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// A folder without runs.jsonl.
+    #[error("{0}: no runs.jsonl here (expected the --out folder of a `psps sweep`)")]
+    NotASweep(String),
+    /// A runs.jsonl that cannot be read.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// Two folders disagree about the same run: not the same code or grid.
+    #[error("run {id} differs between {a} and {b}: were they made by the same psps version?")]
+    Conflict {
+        /// The run id.
+        id: String,
+        /// One folder.
+        a: String,
+        /// The other.
+        b: String,
+    },
+    /// No runs at all.
+    #[error("the folders hold no finished runs")]
+    Empty,
+    /// Writing the outputs failed.
+    #[error("{0}: {1}")]
+    Write(String, String),
+}
+
+/// One schedule's aggregate over seeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduleSummary {
+    /// Short label used in the figures (`S1`, `S2`, ...).
+    pub label: String,
+    /// The schedule key (all parameters but the seed).
+    pub key: String,
+    /// One run of the group (for its parameters).
+    pub params: RunSpec,
+    /// Runs (seeds) aggregated.
+    pub runs: usize,
+    /// Runs that ended in an error (excluded from the statistics).
+    pub errors: usize,
+    /// Mean of the cost ratio demo/learned.
+    pub cost_ratio_mean: f64,
+    /// Sample standard deviation of the cost ratio (0 for one run).
+    pub cost_ratio_std: f64,
+    /// Smallest cost ratio.
+    pub cost_ratio_min: f64,
+    /// Largest cost ratio.
+    pub cost_ratio_max: f64,
+    /// Mean failed attempts per run.
+    pub failures_mean: f64,
+    /// Failed attempts over all runs.
+    pub failures_total: usize,
+    /// Mean bracket width `hi - lo` over the runs that found a failure.
+    pub bracket_width_mean: Option<f64>,
+    /// Runs in which no attempt failed (no upper bracket).
+    pub no_failure_runs: usize,
+    /// Mean 1-based query of the first failure, over runs that had one.
+    pub first_failure_mean: Option<f64>,
+    /// Mean delivered mass of the returned trajectory (g), rice-serving.
+    pub final_mass_g_mean: Option<f64>,
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// Reads and de-duplicates the rows of several sweep folders, sorted by id.
+pub fn collect_rows(dirs: &[PathBuf]) -> Result<Vec<RunRow>, MergeError> {
+    let mut by_id: BTreeMap<String, (RunRow, String)> = BTreeMap::new();
+    for dir in dirs {
+        let path = dir.join("runs.jsonl");
+        if !path.exists() {
+            return Err(MergeError::NotASweep(dir.display().to_string()));
+        }
+        let (rows, _, partial) = read_rows(&path)?;
+        if partial > 0 {
+            eprintln!(
+                "merge: {}: ignoring a partial last line ({partial} bytes) of an interrupted sweep",
+                path.display()
+            );
+        }
+        for r in rows {
+            match by_id.get(&r.id) {
+                Some((old, where_)) if old != &r => {
+                    return Err(MergeError::Conflict {
+                        id: r.id.clone(),
+                        a: where_.clone(),
+                        b: dir.display().to_string(),
+                    })
+                }
+                Some(_) => {}
+                None => {
+                    by_id.insert(r.id.clone(), (r, dir.display().to_string()));
+                }
+            }
+        }
+    }
+    if by_id.is_empty() {
+        return Err(MergeError::Empty);
+    }
+    Ok(by_id.into_values().map(|(r, _)| r).collect())
+}
+
+/// Aggregates rows (any order) per schedule, sorted by schedule key.
+pub fn summarize(rows: &[RunRow]) -> Vec<ScheduleSummary> {
+    let mut groups: BTreeMap<String, Vec<&RunRow>> = BTreeMap::new();
+    for r in rows {
+        groups.entry(r.params.schedule_key()).or_default().push(r);
+    }
+    groups
+        .into_iter()
+        .enumerate()
+        .map(|(i, (key, mut group))| {
+            group.sort_by(|a, b| a.id.cmp(&b.id));
+            let ok: Vec<&&RunRow> = group.iter().filter(|r| r.result.error.is_none()).collect();
+            let ratios: Vec<f64> = ok.iter().map(|r| r.result.cost_ratio).collect();
+            let m = mean(&ratios).unwrap_or(f64::NAN);
+            let std = if ratios.len() > 1 {
+                (ratios.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (ratios.len() - 1) as f64)
+                    .sqrt()
+            } else {
+                0.0
+            };
+            let failures: Vec<f64> = ok.iter().map(|r| r.result.failures as f64).collect();
+            let widths: Vec<f64> = ok
+                .iter()
+                .filter_map(|r| r.result.bracket_hi.map(|hi| hi - r.result.bracket_lo))
+                .collect();
+            let firsts: Vec<f64> = ok
+                .iter()
+                .filter_map(|r| r.result.queries_to_first_failure.map(|q| q as f64))
+                .collect();
+            let masses: Vec<f64> = ok.iter().filter_map(|r| r.result.final_mass_g).collect();
+            ScheduleSummary {
+                label: format!("S{}", i + 1),
+                key,
+                params: group[0].params.clone(),
+                runs: group.len(),
+                errors: group.len() - ok.len(),
+                cost_ratio_mean: m,
+                cost_ratio_std: std,
+                cost_ratio_min: ratios.iter().copied().fold(f64::INFINITY, f64::min),
+                cost_ratio_max: ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                failures_mean: mean(&failures).unwrap_or(f64::NAN),
+                failures_total: ok.iter().map(|r| r.result.failures).sum(),
+                bracket_width_mean: mean(&widths),
+                no_failure_runs: ok.iter().filter(|r| r.result.bracket_hi.is_none()).count(),
+                first_failure_mean: mean(&firsts),
+                final_mass_g_mean: mean(&masses),
+            }
+        })
+        .collect()
+}
+
+/// The CSV text of the summaries (header and one row per schedule).
+pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    let mut s = String::from(
+        "label,scene,schedule,delta0,growth,split,iterations,feedback,trials,smoother,food,runs,errors,\
+         cost_ratio_mean,cost_ratio_std,cost_ratio_min,cost_ratio_max,failures_mean,failures_total,\
+         bracket_width_mean,no_failure_runs,first_failure_mean,final_mass_g_mean\n",
+    );
+    for x in summaries {
+        let p = &x.params;
+        s += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            x.label,
+            csv_field(&p.scene),
+            p.schedule,
+            opt(p.delta0),
+            p.growth,
+            p.split,
+            p.iterations,
+            p.feedback,
+            p.trials,
+            p.smoother,
+            p.food.clone().unwrap_or_default(),
+            x.runs,
+            x.errors,
+            x.cost_ratio_mean,
+            x.cost_ratio_std,
+            x.cost_ratio_min,
+            x.cost_ratio_max,
+            x.failures_mean,
+            x.failures_total,
+            opt(x.bracket_width_mean),
+            x.no_failure_runs,
+            opt(x.first_failure_mean),
+            opt(x.final_mass_g_mean),
+        );
+    }
+    s
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// `psps merge`: writes summary.csv and the figures; returns the summaries.
+pub fn merge(args: &MergeArgs) -> Result<Vec<ScheduleSummary>, MergeError> {
+    let rows = collect_rows(&args.dirs)?;
+    let summaries = summarize(&rows);
+    let werr = |p: &Path, e: String| MergeError::Write(p.display().to_string(), e);
+    std::fs::create_dir_all(&args.out).map_err(|e| werr(&args.out, e.to_string()))?;
+    let csv_path = args.out.join("summary.csv");
+    std::fs::write(&csv_path, summary_csv(&summaries))
+        .map_err(|e| werr(&csv_path, e.to_string()))?;
+    super::plot::sweep_bars(&args.out, &summaries).map_err(|e| werr(&args.out, e))?;
+    eprintln!(
+        "merge: {} runs, {} schedules -> {}",
+        rows.len(),
+        summaries.len(),
+        csv_path.display()
+    );
+    Ok(summaries)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::store::RunOutcome;
+    use super::*;
+
+    fn row(seed: u64, growth: f64, ratio: f64, hi: Option<f64>) -> RunRow {
+        let params = RunSpec {
+            scene: "feeding-2d".into(),
+            schedule: "paper".into(),
+            delta0: None,
+            growth,
+            split: 0.5,
+            iterations: 6,
+            feedback: "none".into(),
+            trials: 1,
+            smoother: "spline".into(),
+            food: None,
+            seed,
+        };
+        RunRow {
+            id: params.id(),
+            params,
+            result: RunOutcome {
+                deltas: vec![1.0],
+                successes: vec![true],
+                bracket_lo: 1.0,
+                bracket_hi: hi,
+                best_delta: Some(1.0),
+                demo_cost: ratio,
+                best_cost: 1.0,
+                cost_ratio: ratio,
+                failures: usize::from(hi.is_some()),
+                queries_to_first_failure: hi.map(|_| 2),
+                final_mass_g: None,
+                error: None,
+            },
+        }
+    }
+
+    #[test]
+    fn aggregates_per_schedule_independent_of_order() {
+        let rows = vec![
+            row(0, 2.0, 2.0, Some(1.5)),
+            row(1, 2.0, 4.0, None),
+            row(0, 3.0, 10.0, Some(2.0)),
+        ];
+        let mut reversed = rows.clone();
+        reversed.reverse();
+        let a = summarize(&rows);
+        assert_eq!(a, summarize(&reversed));
+        assert_eq!(a.len(), 2);
+        let g2 = a.iter().find(|s| s.params.growth == 2.0).unwrap();
+        assert_eq!(g2.runs, 2);
+        assert_eq!(g2.cost_ratio_mean, 3.0);
+        assert!((g2.cost_ratio_std - 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(g2.failures_total, 1);
+        assert_eq!(g2.no_failure_runs, 1);
+        assert_eq!(g2.bracket_width_mean, Some(0.5));
+        assert_eq!(summary_csv(&a), summary_csv(&summarize(&reversed)));
+    }
+}

@@ -1,0 +1,270 @@
+//! The sweep's output folder: `grid.json` (which grid this folder belongs to),
+//! `runs.jsonl` (one JSON line per finished run, appended and flushed at once)
+//! and `timings.jsonl` (wall times, kept apart so that `runs.jsonl` rows are
+//! byte-identical whatever `--jobs` or the machine).
+//!
+//! Crash safety: a row is written with one `write` call of the whole line and
+//! its newline, on a file opened for appending, and nothing is buffered in the
+//! process. A kill at any moment leaves every finished row intact and at most
+//! one partial last line, which the next open detects and cuts off.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use serde::{Deserialize, Serialize};
+
+use super::grid::{Grid, RunSpec};
+
+/// What one run found. Every field is deterministic for a given [`RunSpec`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunOutcome {
+    /// The deltas queried, in order.
+    pub deltas: Vec<f64>,
+    /// The teacher's verdicts, in order.
+    pub successes: Vec<bool>,
+    /// Largest delta known to succeed (0 if none).
+    pub bracket_lo: f64,
+    /// Smallest delta known to fail, if any failed.
+    pub bracket_hi: Option<f64>,
+    /// The delta of the returned trajectory (`None`: the demonstration itself).
+    pub best_delta: Option<f64>,
+    /// Finite-difference roughness of the demonstration.
+    pub demo_cost: f64,
+    /// Finite-difference roughness of the returned trajectory.
+    pub best_cost: f64,
+    /// `demo_cost / best_cost` (1 when nothing succeeded).
+    pub cost_ratio: f64,
+    /// Failed attempts among the queries (the risky ones on a real robot).
+    pub failures: usize,
+    /// 1-based query number of the first failure, if any.
+    pub queries_to_first_failure: Option<usize>,
+    /// Mass delivered by the returned trajectory (g), rice-serving only.
+    pub final_mass_g: Option<f64>,
+    /// Set when the run could not complete; the other fields are then empty.
+    pub error: Option<String>,
+}
+
+/// One line of `runs.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRow {
+    /// [`RunSpec::id`].
+    pub id: String,
+    /// All the run's parameters.
+    pub params: RunSpec,
+    /// Its results.
+    pub result: RunOutcome,
+}
+
+/// One line of `timings.jsonl`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TimingRow {
+    /// [`RunSpec::id`].
+    pub id: String,
+    /// Wall time of the run (s).
+    pub wall_time_s: f64,
+}
+
+/// What `grid.json` holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct GridFile {
+    fingerprint: String,
+    runs: usize,
+    grid: Grid,
+}
+
+/// Why an output folder cannot be used. Nothing in it is changed then.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// Reading or writing failed.
+    #[error("{path}: {error}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The error.
+        error: std::io::Error,
+    },
+    /// The folder holds another grid's results.
+    #[error("{dir} holds rows from a different grid ({detail}); use another --out, or delete the folder to start over")]
+    OtherGrid {
+        /// The folder.
+        dir: String,
+        /// What differs.
+        detail: String,
+    },
+    /// A complete line that does not parse: not something a kill can cause, so
+    /// it is left for a person to look at.
+    #[error("{path}: line {line}: not a run row ({message}); the file was not changed")]
+    Corrupt {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// serde_json's message.
+        message: String,
+    },
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
+    move |error| StoreError::Io {
+        path: path.display().to_string(),
+        error,
+    }
+}
+
+/// Reads the complete rows of a `runs.jsonl`. Returns the rows and the byte
+/// length of the complete part (a partial last line, left by a kill, is not
+/// counted).
+pub fn read_rows(path: &Path) -> Result<(Vec<RunRow>, u64, u64), StoreError> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0, 0)),
+        Err(e) => return Err(io_err(path)(e)),
+    };
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut rows = Vec::new();
+    for (i, line) in bytes[..complete].split(|&b| b == b'\n').enumerate() {
+        if line.is_empty() {
+            continue;
+        }
+        let row: RunRow = serde_json::from_slice(line).map_err(|e| StoreError::Corrupt {
+            path: path.display().to_string(),
+            line: i + 1,
+            message: e.to_string(),
+        })?;
+        rows.push(row);
+    }
+    Ok((rows, complete as u64, (bytes.len() - complete) as u64))
+}
+
+/// An open output folder, ready to append rows from several threads.
+pub struct RunStore {
+    runs: Mutex<File>,
+    timings: Mutex<File>,
+    /// The folder.
+    pub dir: PathBuf,
+}
+
+/// What [`RunStore::open`] found in the folder.
+pub struct Opened {
+    /// The store.
+    pub store: RunStore,
+    /// Rows already finished, by id.
+    pub done: BTreeMap<String, RunRow>,
+    /// Bytes of a partial last line that were cut off (0 if none).
+    pub repaired_bytes: u64,
+}
+
+impl RunStore {
+    /// Opens (or creates) `dir` for `grid`. Refuses a folder of another grid:
+    /// its `grid.json` differs, or its rows name runs this grid lacks.
+    pub fn open(dir: &Path, grid: &Grid) -> Result<Opened, StoreError> {
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let fingerprint = grid.fingerprint();
+        let ids: BTreeSet<String> = grid.runs().iter().map(RunSpec::id).collect();
+        let grid_path = dir.join("grid.json");
+        let runs_path = dir.join("runs.jsonl");
+        let (rows, complete, partial) = read_rows(&runs_path)?;
+        match std::fs::read_to_string(&grid_path) {
+            Ok(text) => {
+                let old: GridFile =
+                    serde_json::from_str(&text).map_err(|e| StoreError::OtherGrid {
+                        dir: dir.display().to_string(),
+                        detail: format!("its grid.json does not parse: {e}"),
+                    })?;
+                if old.fingerprint != fingerprint {
+                    return Err(StoreError::OtherGrid {
+                        dir: dir.display().to_string(),
+                        detail: format!(
+                            "its grid.json has fingerprint {} ({} runs), this grid {} ({} runs)",
+                            old.fingerprint,
+                            old.runs,
+                            fingerprint,
+                            ids.len()
+                        ),
+                    });
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io_err(&grid_path)(e)),
+        }
+        if let Some(stray) = rows.iter().find(|r| !ids.contains(&r.id)) {
+            return Err(StoreError::OtherGrid {
+                dir: dir.display().to_string(),
+                detail: format!(
+                    "runs.jsonl has run {} ({}), which this grid lacks",
+                    stray.id,
+                    stray.params.canonical()
+                ),
+            });
+        }
+        // Only now change anything: write grid.json, cut a partial last line.
+        if !grid_path.exists() {
+            let text = serde_json::to_string_pretty(&GridFile {
+                fingerprint,
+                runs: ids.len(),
+                grid: grid.clone(),
+            })
+            .expect("a grid serializes");
+            std::fs::write(&grid_path, text + "\n").map_err(io_err(&grid_path))?;
+        }
+        if partial > 0 {
+            let f = OpenOptions::new()
+                .write(true)
+                .open(&runs_path)
+                .map_err(io_err(&runs_path))?;
+            f.set_len(complete).map_err(io_err(&runs_path))?;
+        }
+        let open_append = |p: &Path| {
+            OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(p)
+                .map_err(io_err(p))
+        };
+        let runs = open_append(&runs_path)?;
+        let timings = open_append(&dir.join("timings.jsonl"))?;
+        let mut done = BTreeMap::new();
+        for r in rows {
+            done.insert(r.id.clone(), r);
+        }
+        Ok(Opened {
+            store: RunStore {
+                runs: Mutex::new(runs),
+                timings: Mutex::new(timings),
+                dir: dir.to_path_buf(),
+            },
+            done,
+            repaired_bytes: partial,
+        })
+    }
+
+    /// Appends a finished run: one write of the whole line, then flush.
+    pub fn append(&self, row: &RunRow, wall_time_s: f64) -> Result<(), StoreError> {
+        let line = serde_json::to_string(row).expect("a row serializes") + "\n";
+        let path = self.dir.join("runs.jsonl");
+        {
+            let mut f = self
+                .runs
+                .lock()
+                .expect("no writer panics while holding the lock");
+            f.write_all(line.as_bytes()).map_err(io_err(&path))?;
+            f.flush().map_err(io_err(&path))?;
+        }
+        let t = serde_json::to_string(&TimingRow {
+            id: row.id.clone(),
+            wall_time_s,
+        })
+        .expect("a timing serializes")
+            + "\n";
+        let tpath = self.dir.join("timings.jsonl");
+        let mut f = self
+            .timings
+            .lock()
+            .expect("no writer panics while holding the lock");
+        f.write_all(t.as_bytes()).map_err(io_err(&tpath))?;
+        f.flush().map_err(io_err(&tpath))
+    }
+}
