@@ -2,7 +2,8 @@
 //! Pepper by moving its left arm (kinesthetic teaching), made reproducible.
 //!
 //! 1. Task-space keyframes for the spoon's bowl centre and tilt, derived from
-//!    the scene geometry ([`DemoParams`]): start at the side, approach the
+//!    the scene geometry ([`DemoParams`]): start at the side, raise the arm,
+//!    swing over the rims to above the container, approach the
 //!    rice container, dip the bowl under the pile surface nearly level (tip
 //!    slightly down), drag it forward (tip first), level it while rising,
 //!    lift, carry over the target bowl, roll it over to dump, come back up
@@ -130,7 +131,7 @@ pub struct DemoParams {
     pub source_wall: f64,
     /// Height of the container's floor top (m) [0.600].
     pub source_floor_z: f64,
-    /// Height of the container's rim (m) [0.655].
+    /// Height of the container's rim (m) [0.660].
     pub source_rim_z: f64,
     /// Height of the settled pile's surface (m) [0.638].
     pub pile_surface_z: f64,
@@ -206,7 +207,7 @@ impl Default for DemoParams {
             source_inner_radius: 0.075,
             source_wall: 0.012,
             source_floor_z: 0.600,
-            source_rim_z: 0.655,
+            source_rim_z: 0.660,
             pile_surface_z: 0.638,
             target_center: [0.34, 0.0],
             target_rim_z: 0.660,
@@ -387,9 +388,6 @@ pub enum Style {
     Guided,
 }
 
-const RAISE_W: f64 = 0.8;
-const APPROACH_W: f64 = 1.2;
-
 /// Number of IK points along a guided segment.
 const GUIDED_STEPS: usize = 8;
 
@@ -514,7 +512,7 @@ pub fn keyframes(model: &RobotModel, params: &DemoParams) -> Result<Vec<Keyframe
                 params.start[2],
                 params.start[3],
             ]),
-            RAISE_W,
+            0.8,
             Sequential,
         ),
         (
