@@ -7,4 +7,6 @@ mod util;
 mod bad_input;
 mod demo_2d;
 mod run_feeding2d;
+mod run_rice;
 mod smooth_cmd;
+mod sweep;
