@@ -3,8 +3,8 @@
 //!
 //! Flags are parsed raw ([`RunArgs`]), then resolved against the scene into
 //! one validated [`RunConfig`]; each task then has its own branch
-//! ([`run_feeding2d`] for `feeding-2d`; `rice-serving` is wired by its
-//! owners into [`execute`]).
+//! ([`run_feeding2d_with`] for `feeding-2d`, `crate::run_rice` for
+//! `rice-serving`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -130,6 +130,17 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_rerun: bool,
 
+    /// Who judges: `oracle` (the scene's automated teacher), `human` (you, at the terminal: one
+    /// line per candidate, `y`, `n` or `n 2.5 4.0` with failure times), or `replay:FILE` (the
+    /// verdicts recorded in a verdicts.jsonl; fails loudly on a candidate it does not hold).
+    /// Every verdict is recorded to <out>/verdicts.jsonl.
+    #[arg(
+        long,
+        default_value = "oracle",
+        value_name = "oracle|human|replay:FILE"
+    )]
+    pub teacher: String,
+
     /// rice-serving: skip the safety pre-check of the delta0 candidate (see `psps precheck`)
     /// that otherwise runs before the first attempt and stops the run if it fails.
     #[arg(long)]
@@ -190,6 +201,61 @@ pub fn flag_error(e: psps::ConfigError) -> anyhow::Error {
     bad_input(format!("{}: {}", flag_of(e.parameter), e.message))
 }
 
+/// Who judges the candidates (`--teacher`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TeacherChoice {
+    /// The scene's automated oracle.
+    Oracle,
+    /// A person at the terminal.
+    Human,
+    /// Recorded verdicts.
+    Replay(PathBuf),
+}
+
+/// Parses `--teacher`.
+pub fn teacher_choice(s: &str) -> Result<TeacherChoice> {
+    match s {
+        "oracle" => Ok(TeacherChoice::Oracle),
+        "human" => Ok(TeacherChoice::Human),
+        _ => match s.strip_prefix("replay:") {
+            Some(f) if !f.is_empty() => Ok(TeacherChoice::Replay(PathBuf::from(f))),
+            _ => Err(bad_input(format!(
+                "--teacher: expected `oracle`, `human` or `replay:FILE`, found `{s}`"
+            ))),
+        },
+    }
+}
+
+/// Wraps `oracle` as `--teacher` asks, recording every verdict to
+/// `<out>/verdicts.jsonl`.
+pub fn make_teacher<'a>(
+    choice: &TeacherChoice,
+    oracle: Box<dyn Teacher + 'a>,
+    out: &Path,
+    scene: &str,
+    unit: &str,
+) -> Result<Box<dyn Teacher + 'a>> {
+    use psps_oracles::human::{CsvPresenter, HumanTeacher};
+    use psps_oracles::replay::ReplayTeacher;
+    use psps_oracles::verdicts::{RecordingTeacher, VerdictWriter};
+    let inner: Box<dyn Teacher + 'a> = match choice {
+        TeacherChoice::Oracle => oracle,
+        TeacherChoice::Human => Box::new(HumanTeacher::terminal().with_unit(unit).with_presenter(
+            CsvPresenter {
+                dir: out.join("candidates"),
+            },
+        )),
+        TeacherChoice::Replay(f) => Box::new(
+            ReplayTeacher::from_path(f)
+                .map_err(|e| bad_input(format!("--teacher replay:{}: {e}", f.display())))?,
+        ),
+    };
+    let path = out.join("verdicts.jsonl");
+    let w = VerdictWriter::create(&path)
+        .map_err(|e| internal(format!("creating {}", path.display()), e))?;
+    Ok(Box::new(RecordingTeacher::new(inner, w, scene)))
+}
+
 /// Resolves the flags against the scene's defaults and validates them; errors name the flag.
 pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
     let feedback = match args.feedback {
@@ -216,6 +282,7 @@ pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
             args.threshold
         )));
     }
+    teacher_choice(&args.teacher)?;
     if args.trials == 0 {
         return Err(bad_input("--trials: expected a whole number >= 1, found 0"));
     }
@@ -301,23 +368,16 @@ pub fn load_demo_2d(args: &RunArgs, scene: &Scene2d) -> Result<(Trajectory, Demo
     Ok((demo, source))
 }
 
-/// Runs the search on the 2D task with the geometric oracle; `observer` sees
-/// each iteration as it is judged. For reuse by sweeps.
-pub fn run_feeding2d(
-    scene: &Scene2d,
+/// Runs the search on the 2D task with `teacher` (the geometric oracle, a
+/// human, a replay); `observer` sees each iteration as it is judged.
+pub fn run_feeding2d_with(
     demo: &Trajectory,
     cfg: &RunConfig,
+    teacher: &mut dyn Teacher,
     observer: &mut dyn FnMut(&IterationRecord),
 ) -> Result<SearchOutcome> {
     let mut schedule = cfg.schedule()?;
-    let mut teacher = GeometricOracle::new(scene.world.clone());
-    let outcome = psps::search(
-        demo,
-        &cfg.search_config(),
-        &mut schedule,
-        &mut teacher,
-        observer,
-    )?;
+    let outcome = psps::search(demo, &cfg.search_config(), &mut schedule, teacher, observer)?;
     Ok(outcome)
 }
 
@@ -598,7 +658,15 @@ fn execute_feeding2d(
             r.verdict.reason
         );
     };
-    let outcome = run_feeding2d(scene, &demo, cfg, &mut observer)?;
+    let choice = teacher_choice(&args.teacher)?;
+    let mut teacher = make_teacher(
+        &choice,
+        Box::new(GeometricOracle::new(scene.world.clone())),
+        &out,
+        &loc.name,
+        "px",
+    )?;
+    let outcome = run_feeding2d_with(&demo, cfg, teacher.as_mut(), &mut observer)?;
     let wall = start.elapsed().as_secs_f64();
 
     let summary = summarize(
@@ -608,7 +676,7 @@ fn execute_feeding2d(
         &demo,
         source,
         "px",
-        &oracle.name(),
+        &teacher.name(),
         cfg,
         &outcome,
         wall,

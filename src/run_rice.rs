@@ -249,25 +249,25 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         }
         let _ = r;
     };
-    let outcome: SearchOutcome = if opts.trials > 1 {
-        let mut t = psps::RepeatedTrials::new(&mut oracle, opts.trials, opts.seed)
-            .map_err(run::flag_error)?;
-        psps::search(
-            &demo,
-            &cfg.search_config(),
-            &mut schedule,
-            &mut t,
-            &mut iter_log,
-        )?
+    let choice = run::teacher_choice(&args.teacher)?;
+    let judged: Box<dyn Teacher + '_> = if opts.trials > 1 {
+        Box::new(
+            psps::RepeatedTrials::new(&mut oracle, opts.trials, opts.seed)
+                .map_err(run::flag_error)?,
+        )
     } else {
-        psps::search(
-            &demo,
-            &cfg.search_config(),
-            &mut schedule,
-            &mut oracle,
-            &mut iter_log,
-        )?
+        Box::new(&mut oracle)
     };
+    let mut teacher = run::make_teacher(&choice, judged, &out, &loc.name, "rad")?;
+    let teacher_name = teacher.name();
+    let outcome: SearchOutcome = psps::search(
+        &demo,
+        &cfg.search_config(),
+        &mut schedule,
+        teacher.as_mut(),
+        &mut iter_log,
+    )?;
+    drop(teacher);
     let wall = start.elapsed().as_secs_f64();
 
     let base = run::summarize(
@@ -277,7 +277,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         &demo,
         source,
         "rad",
-        &oracle.name(),
+        &teacher_name,
         cfg,
         &outcome,
         wall + settle_wall,

@@ -10,3 +10,4 @@ mod run_feeding2d;
 mod run_rice;
 mod smooth_cmd;
 mod sweep;
+mod teachers;

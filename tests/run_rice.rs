@@ -13,7 +13,10 @@ fn reduced_scene(dir: &Path, grains: usize) -> std::path::PathBuf {
     let text = text
         .replace("\"../assets/", &format!("\"{}/", assets.display()))
         .replace("count = 1500", &format!("count = {grains}"));
-    assert!(text.contains(&format!("count = {grains}")), "the scene's particle count line moved");
+    assert!(
+        text.contains(&format!("count = {grains}")),
+        "the scene's particle count line moved"
+    );
     let p = dir.join("rice-small.toml");
     std::fs::write(&p, text).unwrap();
     p
@@ -34,7 +37,7 @@ fn strip_wall(v: &mut serde_json::Value) {
 #[test]
 fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
     let d = tmp();
-    let scene = reduced_scene(d.path(), 800);
+    let scene = reduced_scene(d.path(), 1000);
     let mut summaries = Vec::new();
     for k in 0..2 {
         let out = d.path().join(format!("run{k}"));
@@ -56,11 +59,27 @@ fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
         let o = psps(d.path(), &args);
         assert_eq!(o.code, 0, "stdout: {}\nstderr: {}", o.stdout, o.stderr);
         let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
         // The search's history against the oracle's verdicts.
-        let deltas: Vec<f64> = s["deltas"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-        let ok: Vec<bool> = s["successes"].as_array().unwrap().iter().map(|x| x.as_bool().unwrap()).collect();
-        let masses: Vec<f64> = s["masses_g"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let deltas: Vec<f64> = s["deltas"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let ok: Vec<bool> = s["successes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_bool().unwrap())
+            .collect();
+        let masses: Vec<f64> = s["masses_g"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
         let threshold = s["threshold_g"].as_f64().unwrap();
         let demo_g = s["demo_mass_g"].as_f64().unwrap();
         assert!(demo_g > 0.0, "the demo delivers rice");
@@ -68,7 +87,12 @@ fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
         assert_eq!(deltas.len(), 3);
         assert_eq!(deltas[0], 0.1, "delta0 is the scene's 0.1 rad");
         for i in 0..3 {
-            assert_eq!(ok[i], masses[i] >= threshold, "iteration {i}: verdict vs mass {} / {threshold}", masses[i]);
+            assert_eq!(
+                ok[i],
+                masses[i] >= threshold,
+                "iteration {i}: verdict vs mass {} / {threshold}",
+                masses[i]
+            );
         }
         // The schedule followed the verdicts: x2 after a success until the first failure, then bisect.
         let (mut lo, mut hi): (f64, Option<f64>) = (0.0, None);
@@ -78,7 +102,11 @@ fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
                     None => deltas[i - 1] * 2.0,
                     Some(h) => (lo + h) / 2.0,
                 };
-                assert!((deltas[i] - want).abs() < 1e-12, "iteration {i}: {} vs {want}", deltas[i]);
+                assert!(
+                    (deltas[i] - want).abs() < 1e-12,
+                    "iteration {i}: {} vs {want}",
+                    deltas[i]
+                );
             }
             if ok[i] {
                 lo = deltas[i];
@@ -88,11 +116,25 @@ fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
         }
         assert_eq!(s["bracket"][0].as_f64().unwrap(), lo);
         assert_eq!(s["bracket"][1].as_f64(), hi);
-        assert_eq!(s["rollouts"].as_array().unwrap().len(), 4, "the demo and three candidates");
+        assert_eq!(
+            s["rollouts"].as_array().unwrap().len(),
+            4,
+            "the demo and three candidates"
+        );
         if k == 0 {
             let rrd = out.join("run.rrd");
-            assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000, "run.rrd written");
-            for f in ["fig5.png", "fig5.svg", "fig6.png", "fig6.svg", "learned.csv", "iterations.csv"] {
+            assert!(
+                std::fs::metadata(&rrd).unwrap().len() > 10_000,
+                "run.rrd written"
+            );
+            for f in [
+                "fig5.png",
+                "fig5.svg",
+                "fig6.png",
+                "fig6.svg",
+                "learned.csv",
+                "iterations.csv",
+            ] {
                 assert!(out.join(f).exists(), "{f}");
             }
         } else {
@@ -102,5 +144,8 @@ fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
         strip_wall(&mut s);
         summaries.push(s);
     }
-    assert_eq!(summaries[0], summaries[1], "same seed, same summary.json (wall times aside)");
+    assert_eq!(
+        summaries[0], summaries[1],
+        "same seed, same summary.json (wall times aside)"
+    );
 }

@@ -18,12 +18,24 @@ fn rows(dir: &Path) -> BTreeMap<String, String> {
     for line in text.lines() {
         let v: serde_json::Value = serde_json::from_str(line).unwrap();
         let id = v["id"].as_str().unwrap().to_string();
-        assert!(out.insert(id.clone(), line.to_string()).is_none(), "run {id} appears twice");
+        assert!(
+            out.insert(id.clone(), line.to_string()).is_none(),
+            "run {id} appears twice"
+        );
     }
     out
 }
 
-const GRID: &[&str] = &["--scene", "feeding-2d", "--delta0", "4,8", "--growth", "2,3", "--seeds", "0..6"];
+const GRID: &[&str] = &[
+    "--scene",
+    "feeding-2d",
+    "--delta0",
+    "4,8",
+    "--growth",
+    "2,3",
+    "--seeds",
+    "0..6",
+];
 
 fn sweep(cwd: &Path, out: &Path, extra: &[&str]) -> crate::util::Output {
     let mut args = vec!["sweep", "--out", out.to_str().unwrap()];
@@ -39,7 +51,11 @@ fn rows_are_identical_whatever_the_jobs_and_resume_skips_done_runs() {
     let two = d.path().join("two");
     let o = sweep(d.path(), &one, &["--jobs", "1"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
-    assert!(o.stderr.contains("runs/min"), "throughput is printed: {}", o.stderr);
+    assert!(
+        o.stderr.contains("runs/min"),
+        "throughput is printed: {}",
+        o.stderr
+    );
     let o = sweep(d.path(), &two, &["--jobs", "2"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let (a, b) = (rows(&one), rows(&two));
@@ -51,7 +67,12 @@ fn rows_are_identical_whatever_the_jobs_and_resume_skips_done_runs() {
         let r = &v["result"];
         assert!(r["error"].is_null(), "{line}");
         assert_eq!(r["deltas"].as_array().unwrap().len(), 6);
-        let fails = r["successes"].as_array().unwrap().iter().filter(|s| !s.as_bool().unwrap()).count();
+        let fails = r["successes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|s| !s.as_bool().unwrap())
+            .count();
         assert_eq!(r["failures"].as_u64().unwrap() as usize, fails);
         assert!(r["cost_ratio"].as_f64().unwrap() >= 1.0);
     }
@@ -66,11 +87,26 @@ fn rows_are_identical_whatever_the_jobs_and_resume_skips_done_runs() {
 fn a_killed_sweep_loses_and_duplicates_nothing() {
     let d = tmp();
     let reference = d.path().join("ref");
-    let grid = ["--scene", "feeding-2d", "--delta0", "4,8", "--growth", "2,3", "--seeds", "0..40"];
+    let grid = [
+        "--scene",
+        "feeding-2d",
+        "--delta0",
+        "4,8",
+        "--growth",
+        "2,3",
+        "--seeds",
+        "0..40",
+    ];
     let run = |out: &Path| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_psps"));
-        c.arg("sweep").arg("--out").arg(out).args(grid).args(["--jobs", "1"]);
-        c.current_dir(d.path()).stdout(Stdio::null()).stderr(Stdio::null());
+        c.arg("sweep")
+            .arg("--out")
+            .arg(out)
+            .args(grid)
+            .args(["--jobs", "1"]);
+        c.current_dir(d.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
         c
     };
     assert!(run(&reference).status().unwrap().success());
@@ -90,10 +126,17 @@ fn a_killed_sweep_loses_and_duplicates_nothing() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let before = rows(&out);
-    assert!(!before.is_empty() && before.len() < want.len(), "killed mid-sweep: {} rows", before.len());
+    assert!(
+        !before.is_empty() && before.len() < want.len(),
+        "killed mid-sweep: {} rows",
+        before.len()
+    );
     // A kill during a write leaves a prefix of a line: simulate the worst case.
     let partial = &want.values().next().unwrap()[..40];
-    let mut f = std::fs::OpenOptions::new().append(true).open(out.join("runs.jsonl")).unwrap();
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(out.join("runs.jsonl"))
+        .unwrap();
     std::io::Write::write_all(&mut f, partial.as_bytes()).unwrap();
     drop(f);
 
@@ -104,7 +147,10 @@ fn a_killed_sweep_loses_and_duplicates_nothing() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("partial last line"), "{err}");
     let after = rows(&out);
-    assert_eq!(after, want, "every run exactly once, the same rows as an uninterrupted sweep");
+    assert_eq!(
+        after, want,
+        "every run exactly once, the same rows as an uninterrupted sweep"
+    );
     for (id, line) in &before {
         assert_eq!(&after[id], line, "finished rows are kept as they were");
     }
@@ -129,7 +175,15 @@ fn shards_are_disjoint_cover_the_grid_and_merge_like_the_whole() {
     assert_eq!(union, rows(&whole), "the shards' union is the whole grid");
 
     let m1 = d.path().join("m-whole");
-    let o = psps(d.path(), &["merge", whole.to_str().unwrap(), "--out", m1.to_str().unwrap()]);
+    let o = psps(
+        d.path(),
+        &[
+            "merge",
+            whole.to_str().unwrap(),
+            "--out",
+            m1.to_str().unwrap(),
+        ],
+    );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let m2 = d.path().join("m-shards");
     let mut args = vec!["merge"];
@@ -139,8 +193,17 @@ fn shards_are_disjoint_cover_the_grid_and_merge_like_the_whole() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     let a = std::fs::read_to_string(m1.join("summary.csv")).unwrap();
     assert_eq!(a, std::fs::read_to_string(m2.join("summary.csv")).unwrap());
-    assert_eq!(a.lines().count(), 1 + 4, "one row per schedule (2 delta0 x 2 growth)");
-    for f in ["cost_ratio.png", "cost_ratio.svg", "failures.png", "failures.svg"] {
+    assert_eq!(
+        a.lines().count(),
+        1 + 4,
+        "one row per schedule (2 delta0 x 2 growth)"
+    );
+    for f in [
+        "cost_ratio.png",
+        "cost_ratio.svg",
+        "failures.png",
+        "failures.svg",
+    ] {
         assert!(std::fs::metadata(m1.join(f)).unwrap().len() > 500, "{f}");
     }
 }
@@ -154,20 +217,59 @@ fn bad_sweeps_exit_2_and_keep_what_is_written() {
     // A different grid into the same folder.
     let o = psps(
         d.path(),
-        &["sweep", "--scene", "feeding-2d", "--seeds", "0..3", "--out", out.to_str().unwrap()],
+        &[
+            "sweep",
+            "--scene",
+            "feeding-2d",
+            "--seeds",
+            "0..3",
+            "--out",
+            out.to_str().unwrap(),
+        ],
     );
     assert_bad_input(&o, &["different grid"]);
-    assert_eq!(std::fs::read(out.join("runs.jsonl")).unwrap(), before, "nothing overwritten");
+    assert_eq!(
+        std::fs::read(out.join("runs.jsonl")).unwrap(),
+        before,
+        "nothing overwritten"
+    );
     for (spec, needle) in [("3/2", "--shard"), ("0/4", "--shard"), ("x", "--shard")] {
         let o = sweep(d.path(), &d.path().join("t"), &["--shard", spec]);
         assert_bad_input(&o, &[needle]);
     }
     let g = write(d.path(), "g.toml", "delta0 = [\n");
-    let o = psps(d.path(), &["sweep", "--grid", g.to_str().unwrap(), "--out", d.path().join("u").to_str().unwrap()]);
+    let o = psps(
+        d.path(),
+        &[
+            "sweep",
+            "--grid",
+            g.to_str().unwrap(),
+            "--out",
+            d.path().join("u").to_str().unwrap(),
+        ],
+    );
     assert_bad_input(&o, &["g.toml"]);
     let g = write(d.path(), "e.toml", "seeds = []\n");
-    let o = psps(d.path(), &["sweep", "--grid", g.to_str().unwrap(), "--out", d.path().join("v").to_str().unwrap()]);
+    let o = psps(
+        d.path(),
+        &[
+            "sweep",
+            "--grid",
+            g.to_str().unwrap(),
+            "--out",
+            d.path().join("v").to_str().unwrap(),
+        ],
+    );
     assert_bad_input(&o, &["empty"]);
-    let o = psps(d.path(), &["sweep", "--growth", "1", "--out", d.path().join("w").to_str().unwrap()]);
+    let o = psps(
+        d.path(),
+        &[
+            "sweep",
+            "--growth",
+            "1",
+            "--out",
+            d.path().join("w").to_str().unwrap(),
+        ],
+    );
     assert_bad_input(&o, &["--growth"]);
 }

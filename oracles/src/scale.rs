@@ -179,7 +179,7 @@ impl<'a> ScaleOracle<'a> {
         let demo = self.demo.clone();
         let (rec, s) = self.roll(&demo, label, perturb_seed)?;
         let reason = invalid_reason(&rec, &s);
-        let success = reason.is_none();
+        let success = reason.is_none() && s.target_mass_g > 0.0;
         let attempt = Attempt {
             iteration: None,
             delta: 0.0,
