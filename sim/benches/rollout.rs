@@ -161,7 +161,7 @@ fn main() {
         (9.0, "dump"),
         (1e9, "settle"),
     ];
-    for freeze in [false, true] {
+    for &freeze in freezes.iter().filter(|_| !demo_only) {
         let opts = RolloutOptions {
             freeze: Some(freeze),
             ..Default::default()
@@ -175,7 +175,7 @@ fn main() {
             .map(|k| (d * k as f64 / 10.0, "demo"))
             .chain([(1e9, "settle")])
             .collect();
-        for freeze in [false, true] {
+        for &freeze in &freezes {
             let opts = RolloutOptions {
                 freeze: Some(freeze),
                 ..Default::default()
@@ -214,9 +214,12 @@ fn bias_check(scene_path: &Path, cfg: &SceneConfig, seeds: u64) {
         let mut reference = cfg.clone();
         reference.physics.rate_hz = 240.0;
         reference.physics.solver_iterations = 4;
+        let mut slow = cfg.clone();
+        slow.physics.rate_hz = 60.0;
         vec![
             ("default", base.clone(), false),
             ("freeze", base, true),
+            ("60Hz", slow, false),
             ("240Hz/4it", reference, false),
         ]
     };

@@ -223,7 +223,7 @@ impl<'a> RolloutLogger<'a> {
         );
         self.check(r);
         self.path_pts.push(*bowl);
-        if self.frames % 15 == 0 {
+        if self.frames.is_multiple_of(15) {
             let r = rec.log(
                 format!("{}/spoon_path", self.prefix),
                 &LineStrips3D::new([self.path_pts.clone()]).with_radii([0.002]),

@@ -54,8 +54,8 @@ fn limits_are_flagged_not_clamped_and_unknown_joints_refused() {
     let j = demo.names().iter().position(|n| n == "LElbowRoll").unwrap();
     let mut ch = demo.channels().to_vec();
     let mid = demo.len() / 2;
-    for i in mid - 2..=mid + 2 {
-        ch[j][i] = 0.5;
+    for v in &mut ch[j][mid - 2..=mid + 2] {
+        *v = 0.5;
     }
     let bad = demo.with_channels(ch).unwrap();
     let rec = rollout(

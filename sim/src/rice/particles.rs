@@ -209,6 +209,7 @@ impl Grains {
     /// `hot` are world AABBs (already inflated by the margin) of the
     /// kinematic parts: frozen grains inside are thawed, dynamic grains
     /// inside are never frozen.
+    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
     pub fn update(
         &mut self,
         w: &mut PhysicsWorld,

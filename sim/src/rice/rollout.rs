@@ -220,6 +220,7 @@ fn grow(a: &Aabb, m: f32) -> Aabb {
     Aabb::new(a.mins - Vector::splat(m), a.maxs + Vector::splat(m))
 }
 
+#[allow(clippy::needless_range_loop)] // grains are indexed across several parallel arrays
 fn run(
     settled: &SettledScene,
     driver: &mut dyn Driver,
