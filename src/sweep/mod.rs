@@ -356,6 +356,8 @@ impl Progress {
                 b.inc(1);
                 b.set_message(format!("{} {}", row.id, what));
             }
+            // Plain lines (CI logs): every run of a small sweep, about a hundred for a large one.
+            None if n % (self.total / 100).max(1) != 0 && n != self.total => {}
             None => {
                 let el = self.start.elapsed().as_secs_f64();
                 let rate = n as f64 / el.max(1e-9);
