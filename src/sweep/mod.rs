@@ -357,7 +357,7 @@ impl Progress {
                 b.set_message(format!("{} {}", row.id, what));
             }
             // Plain lines (CI logs): every run of a small sweep, about a hundred for a large one.
-            None if n % (self.total / 100).max(1) != 0 && n != self.total => {}
+            None if !n.is_multiple_of((self.total / 100).max(1)) && n != self.total => {}
             None => {
                 let el = self.start.elapsed().as_secs_f64();
                 let rate = n as f64 / el.max(1e-9);
