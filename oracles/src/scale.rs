@@ -268,6 +268,18 @@ impl<'a> ScaleOracle<'a> {
                 &rec.left_spoon_not_over_target_times(),
                 FAILURE_TIME_RESOLUTION_S,
             );
+            if verdict.failure_times.is_empty() && s.valid {
+                // Nothing left the spoon anywhere but over the target: the spoon
+                // carried too little, so what went wrong is the scoop. Report the
+                // times the spoon's bowl was inside the rice container.
+                verdict.failure_times =
+                    bin_times(&scoop_times(&self.settled, &rec), FAILURE_TIME_RESOLUTION_S);
+                if !verdict.failure_times.is_empty() {
+                    verdict
+                        .reason
+                        .push_str("; too little scooped: the failure times are the scoop");
+                }
+            }
         }
         verdict = verdict
             .with_measurement("target_mass_g", s.target_mass_g)
@@ -332,6 +344,19 @@ fn invalid_reason(rec: &RolloutRecord, s: &RolloutSummary) -> Option<String> {
         ));
     }
     None
+}
+
+/// Sample times (s) at which the spoon's bowl centre was inside the rice
+/// container's inner volume: the scoop.
+fn scoop_times(settled: &SettledScene, rec: &RolloutRecord) -> Vec<f64> {
+    let source = &settled.scene().geometry().source;
+    rec.samples
+        .t
+        .iter()
+        .zip(&rec.samples.bowl_pos)
+        .filter(|(_, p)| source.contains(&nalgebra::Point3::new(p[0], p[1], p[2]), 0.0))
+        .map(|(t, _)| *t)
+        .collect()
 }
 
 /// Sorted, distinct times rounded down to multiples of `resolution`.
