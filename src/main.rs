@@ -8,6 +8,7 @@
 mod bridge;
 mod compare;
 mod demo_cmd;
+mod eval_cmd;
 mod exit;
 mod figures;
 mod figures_rice;
@@ -48,6 +49,9 @@ enum Command {
     /// Draw a mouse-like demonstration for a feeding-2d scene from a seed.
     #[command(name = "demo-2d")]
     Demo2d(demo_cmd::DemoArgs),
+    /// One rollout of a trajectory in the rice-serving scene: the record's summary (exit 0 valid,
+    /// 1 invalid rollout).
+    Eval(eval_cmd::EvalArgs),
     /// Safety pre-check of a trajectory before a real-robot run (exit 0 safe, 1 unsafe, 2 bad input).
     #[command(long_about = precheck_cmd::LONG_ABOUT)]
     Precheck(precheck_cmd::PrecheckArgs),
@@ -70,6 +74,7 @@ fn dispatch(cli: &Cli) -> anyhow::Result<u8> {
         Command::Smooth(a) => smooth_cmd::execute(a),
         Command::Judge(a) => judge_cmd::execute(a),
         Command::Demo2d(a) => demo_cmd::execute(a),
+        Command::Eval(a) => eval_cmd::execute(a),
         Command::Precheck(a) => precheck_cmd::execute(a),
         Command::Sweep(a) => sweep_cmd(a),
         Command::Merge(a) => sweep::merge::merge(a)

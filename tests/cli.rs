@@ -6,6 +6,7 @@ mod util;
 
 mod bad_input;
 mod demo_2d;
+mod eval;
 mod run_feeding2d;
 mod run_rice;
 mod smooth_cmd;

@@ -1,0 +1,108 @@
+//! `psps eval`: one rollout of a trajectory in the rice-serving scene, and
+//! its record's summary (text, or JSON with `--json`); `--rerun FILE.rrd`
+//! writes the rollout for the viewer.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use psps::Trajectory;
+use psps_sim::rice::{rollout, RiceScene, RolloutOptions};
+
+use crate::exit::{bad_input, internal};
+use crate::scene;
+
+/// `psps eval`'s flags.
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    /// A rice-serving scene: a name in scenes/ or a path.
+    #[arg(long, default_value = "rice-serving", value_name = "NAME|PATH")]
+    pub scene: String,
+    /// The joint trajectory (CSV `t,<joints>` or .json) [default: the scene's demonstration].
+    #[arg(long, value_name = "FILE")]
+    pub traj: Option<PathBuf>,
+    /// Pile perturbation seed (0 = the settled pile as is).
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    pub seed: u64,
+    /// Print the summary as JSON (target_mass_g, spoon_mass_g, source_mass_g, spilled_mass_g,
+    /// total_mass_g, lost_particles, sim_time_s, wall_time_s, valid, ...).
+    #[arg(long)]
+    pub json: bool,
+    /// Write the rollout to this rerun file.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
+}
+
+/// Runs `psps eval`: exit 0 when the rollout is valid, 1 when it is not (blow-up, grains flying off).
+pub fn execute(args: &EvalArgs) -> Result<u8> {
+    let loc = scene::locate(&args.scene)?;
+    let scene = RiceScene::from_file(&loc.path)?;
+    let traj = match &args.traj {
+        Some(p) => Trajectory::read(p)?,
+        None => scene.demo().cloned().ok_or_else(|| {
+            bad_input(format!(
+                "{}: the scene has no `demo`; give --traj FILE",
+                loc.path.display()
+            ))
+        })?,
+    };
+    let shown = args.traj.as_ref().map_or_else(
+        || "the scene's demo".to_string(),
+        |p| p.display().to_string(),
+    );
+    let settled = scene.settle(0);
+    #[cfg(feature = "rerun")]
+    let rec = match &args.rerun {
+        Some(p) => Some(crate::rrd::open(p, "psps_eval")?),
+        None => None,
+    };
+    #[cfg(not(feature = "rerun"))]
+    if args.rerun.is_some() {
+        return Err(bad_input(
+            "--rerun: this build has no rerun support (feature `rerun`)",
+        ));
+    }
+    let opts = RolloutOptions {
+        attempt: "eval".into(),
+        perturb_seed: (args.seed != 0).then_some(args.seed),
+        #[cfg(feature = "rerun")]
+        rerun: rec.as_ref(),
+        ..RolloutOptions::default()
+    };
+    let record = rollout(&settled, &traj, &opts).map_err(|e| bad_input(format!("{shown}: {e}")))?;
+    drop(opts);
+    #[cfg(feature = "rerun")]
+    if let (Some(r), Some(p)) = (rec, &args.rerun) {
+        crate::rrd::close(r, p)?;
+    }
+    let s = record.summary();
+    if args.json {
+        let text =
+            serde_json::to_string_pretty(&s).map_err(|e| internal("serializing the summary", e))?;
+        println!("{text}");
+    } else {
+        println!("psps eval: {} on {} (seed {})", shown, loc.name, args.seed);
+        println!(
+            "  target {:.2} g (scale {:.2} g), spoon {:.2} g, source {:.2} g, spilled {:.2} g, lost {} grains; total {:.2} g",
+            s.target_mass_g, s.scale_target_g, s.spoon_mass_g, s.source_mass_g, s.spilled_mass_g, s.lost_particles, s.total_mass_g
+        );
+        println!(
+            "  {:.2} s simulated in {:.2} s wall ({:.1}x realtime); settled {}; joint-limit excursions {}; {}",
+            s.sim_time_s,
+            s.wall_time_s,
+            s.sim_time_s / s.wall_time_s.max(1e-9),
+            s.settled,
+            s.joint_limit_flags,
+            if s.valid {
+                "valid".to_string()
+            } else {
+                format!("INVALID: {}", s.invalid_reason.clone().unwrap_or_default())
+            }
+        );
+    }
+    Ok(if s.valid {
+        crate::exit::OK
+    } else {
+        crate::exit::FAILURE
+    })
+}

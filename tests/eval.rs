@@ -1,0 +1,73 @@
+//! `psps eval`: one rollout's summary as JSON, with the masses adding up to
+//! the total and an .rrd written when asked.
+
+use crate::util::{psps, repo, tmp};
+
+#[test]
+fn eval_prints_a_conserving_summary_and_writes_rrd() {
+    let d = tmp();
+    let text = std::fs::read_to_string(repo().join("scenes/rice-serving.toml")).unwrap();
+    let text = text
+        .replace(
+            "\"../assets/",
+            &format!("\"{}/", repo().join("assets").display()),
+        )
+        .replace("count = 1500", "count = 1000");
+    let scene = d.path().join("rice-small.toml");
+    std::fs::write(&scene, text).unwrap();
+    let rrd = d.path().join("eval.rrd");
+    let o = psps(
+        d.path(),
+        &[
+            "eval",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--json",
+            "--rerun",
+            rrd.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let s: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    for k in [
+        "target_mass_g",
+        "spoon_mass_g",
+        "source_mass_g",
+        "spilled_mass_g",
+        "total_mass_g",
+        "lost_particles",
+        "sim_time_s",
+        "wall_time_s",
+        "valid",
+    ] {
+        assert!(s.get(k).is_some(), "missing {k}: {s}");
+    }
+    let f = |k: &str| s[k].as_f64().unwrap();
+    let sum = f("target_mass_g")
+        + f("spoon_mass_g")
+        + f("source_mass_g")
+        + f("spilled_mass_g")
+        + f("lost_mass_g");
+    assert!(
+        (sum - f("total_mass_g")).abs() < 1e-6 * f("total_mass_g"),
+        "{sum} vs {}",
+        f("total_mass_g")
+    );
+    assert!(f("target_mass_g") > 0.0, "the demo delivers rice");
+    assert_eq!(s["valid"], true);
+    assert!(
+        std::fs::metadata(&rrd).unwrap().len() > 10_000,
+        "eval.rrd written"
+    );
+    let o = psps(
+        d.path(),
+        &[
+            "eval",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--traj",
+            "/no/such.csv",
+        ],
+    );
+    crate::util::assert_bad_input(&o, &["/no/such.csv"]);
+}
