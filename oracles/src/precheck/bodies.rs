@@ -5,7 +5,7 @@
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use parry3d::shape::SharedShape;
 use psps_sim::rice::geometry::{Piece, SceneGeometry};
-use psps_sim::robot::{RobotModel, ShapeKind, SPOON_MOUNT};
+use psps_sim::robot::{RobotModel, SPOON_MOUNT};
 
 /// One convex shape with its pose in its body's frame and a bounding sphere.
 #[derive(Clone)]
@@ -115,37 +115,6 @@ fn from_piece(p: &Piece) -> (Isometry3<f64>, SharedShape, f64, f64) {
     }
 }
 
-fn from_urdf_shape(kind: &ShapeKind, origin: &Isometry3<f64>) -> Option<Piece> {
-    let pose = *origin;
-    Some(match kind {
-        ShapeKind::Box { half_extents } => Piece::Box {
-            pose,
-            half: [half_extents.x, half_extents.y, half_extents.z],
-        },
-        ShapeKind::Cylinder {
-            radius,
-            half_length,
-        } => Piece::Cylinder {
-            pose,
-            radius: *radius,
-            half_height: *half_length,
-        },
-        ShapeKind::Capsule {
-            radius,
-            half_length,
-        } => Piece::Capsule {
-            pose,
-            radius: *radius,
-            half_length: *half_length,
-        },
-        ShapeKind::Sphere { radius } => Piece::Sphere {
-            pose,
-            radius: *radius,
-        },
-        ShapeKind::Mesh { .. } => return None,
-    })
-}
-
 fn body_piece(p: &Piece) -> BodyPiece {
     let (local, shape, radius, thickness) = from_piece(p);
     BodyPiece {
@@ -168,7 +137,7 @@ pub(crate) fn robot_bodies(model: &RobotModel, geom: &SceneGeometry) -> Option<(
             .collisions
             .iter()
             .filter_map(|s| {
-                let p = from_urdf_shape(&s.kind, &s.origin);
+                let p = Piece::from_robot_shape(&s.kind, &s.origin);
                 if p.is_none() {
                     skipped += 1;
                 }

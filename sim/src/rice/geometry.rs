@@ -49,6 +49,43 @@ pub enum Piece {
 }
 
 impl Piece {
+    /// The piece of a robot link's collision shape (plain data from the URDF),
+    /// posed in the link frame; `None` for meshes (not simulated).
+    pub fn from_robot_shape(
+        kind: &crate::robot::ShapeKind,
+        origin: &Isometry3<f64>,
+    ) -> Option<Piece> {
+        use crate::robot::ShapeKind;
+        let pose = *origin;
+        Some(match kind {
+            ShapeKind::Box { half_extents } => Piece::Box {
+                pose,
+                half: [half_extents.x, half_extents.y, half_extents.z],
+            },
+            ShapeKind::Cylinder {
+                radius,
+                half_length,
+            } => Piece::Cylinder {
+                pose,
+                radius: *radius,
+                half_height: *half_length,
+            },
+            ShapeKind::Capsule {
+                radius,
+                half_length,
+            } => Piece::Capsule {
+                pose,
+                radius: *radius,
+                half_length: *half_length,
+            },
+            ShapeKind::Sphere { radius } => Piece::Sphere {
+                pose,
+                radius: *radius,
+            },
+            ShapeKind::Mesh { .. } => return None,
+        })
+    }
+
     fn aabox(center: [f64; 3], half: [f64; 3]) -> Self {
         Piece::Box {
             pose: Isometry3::translation(center[0], center[1], center[2]),

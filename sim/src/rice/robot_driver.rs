@@ -12,7 +12,7 @@ use rapier3d::na::Isometry3;
 use super::geometry::{Piece, SpoonGeom};
 use super::record::JointLimitFlag;
 use super::rollout::{Driver, KinPart, RolloutError};
-use crate::robot::{stand_posture, RobotModel, ShapeKind, SPOON_MOUNT};
+use crate::robot::{stand_posture, RobotModel, SPOON_MOUNT};
 
 /// The robot model as the rollout uses it.
 pub(crate) struct RobotBinding {
@@ -29,37 +29,6 @@ pub(crate) struct RobotBinding {
     /// Mesh collision shapes skipped (not simulated).
     #[allow(dead_code)]
     pub skipped_meshes: usize,
-}
-
-fn piece(kind: &ShapeKind, origin: &Isometry3<f64>) -> Option<Piece> {
-    let pose = *origin;
-    Some(match kind {
-        ShapeKind::Box { half_extents } => Piece::Box {
-            pose,
-            half: [half_extents.x, half_extents.y, half_extents.z],
-        },
-        ShapeKind::Cylinder {
-            radius,
-            half_length,
-        } => Piece::Cylinder {
-            pose,
-            radius: *radius,
-            half_height: *half_length,
-        },
-        ShapeKind::Capsule {
-            radius,
-            half_length,
-        } => Piece::Capsule {
-            pose,
-            radius: *radius,
-            half_length: *half_length,
-        },
-        ShapeKind::Sphere { radius } => Piece::Sphere {
-            pose,
-            radius: *radius,
-        },
-        ShapeKind::Mesh { .. } => return None,
-    })
 }
 
 impl RobotBinding {
@@ -90,7 +59,7 @@ impl RobotBinding {
                 .collisions
                 .iter()
                 .filter_map(|s| {
-                    let p = piece(&s.kind, &s.origin);
+                    let p = Piece::from_robot_shape(&s.kind, &s.origin);
                     if p.is_none() {
                         skipped += 1;
                     }
