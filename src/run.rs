@@ -335,7 +335,8 @@ pub enum DemoSource {
 }
 
 impl DemoSource {
-    fn describe(&self) -> String {
+    /// The path, or `generated (seed S)`.
+    pub fn describe(&self) -> String {
         match self {
             DemoSource::File { path } => path.clone(),
             DemoSource::Generated { seed } => format!("generated (seed {seed})"),

@@ -119,7 +119,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         "psps run: scene {} ({}), demo {} ({} waypoints, {:.2} s)",
         loc.name,
         loc.path.display(),
-        source_path(&source),
+        source.describe(),
         demo.len(),
         demo.duration()
     );
@@ -239,7 +239,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     let mut oracle = oracle;
     let demo_mass = oracle
         .demo_mass_g(perturb)
-        .map_err(|e| bad_input(format!("{}: {e}", source_path(&source))))?;
+        .map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
 
     let mut schedule = cfg.schedule()?;
     let mut iter_log = |r: &IterationRecord| {
@@ -282,14 +282,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         &outcome,
         wall + settle_wall,
     );
-    let mass_of = |r: &IterationRecord, key: &str| {
-        r.verdict
-            .measurements
-            .get(&format!("{key}_mean"))
-            .or_else(|| r.verdict.measurements.get(key))
-            .copied()
-            .unwrap_or(f64::NAN)
-    };
+    let mass_of = |r: &IterationRecord, key: &str| measured(r, key).unwrap_or(f64::NAN);
     let masses: Vec<f64> = outcome
         .history
         .iter()
@@ -348,11 +341,13 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     Ok(crate::exit::OK)
 }
 
-fn source_path(s: &DemoSource) -> String {
-    match s {
-        DemoSource::File { path } => path.clone(),
-        DemoSource::Generated { seed } => format!("generated (seed {seed})"),
-    }
+/// A verdict's measurement `key`: the mean over trials (`<key>_mean`, set by
+/// repeated trials) when present, else the single value.
+fn measured(r: &IterationRecord, key: &str) -> Option<f64> {
+    let m = &r.verdict.measurements;
+    m.get(&format!("{key}_mean"))
+        .or_else(|| m.get(key))
+        .copied()
 }
 
 fn write_outputs(
@@ -460,13 +455,7 @@ pub fn sweep_run(
     .map_err(|e| e.to_string())?;
     let mass = outcome
         .best_record()
-        .and_then(|r| {
-            r.verdict
-                .measurements
-                .get("target_mass_g_mean")
-                .or_else(|| r.verdict.measurements.get("target_mass_g"))
-                .copied()
-        })
+        .and_then(|r| measured(r, "target_mass_g"))
         .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
     Ok(crate::sweep::exec::outcome_row(&outcome, mass))
 }
