@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
@@ -61,24 +61,43 @@ pub struct Fig3<'a> {
     pub title: String,
 }
 
-/// Writes the figure as PNG and SVG.
-pub fn write_fig3(fig: &Fig3<'_>, png: &Path, svg: &Path) -> Result<()> {
+/// A figure that draws itself on any plotters backend (the bitmap for PNG,
+/// the SVG one), for [`write_figure`].
+pub trait Figure {
+    /// Draws the whole figure on `root`; errors are messages.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Writes `fig` at `size` (px) as a PNG and as an SVG (same user units), with
+/// the bundled font registered; an error names the file.
+pub fn write_figure(fig: &impl Figure, size: (u32, u32), png: &Path, svg: &Path) -> Result<()> {
     register_fonts();
     {
-        let root = BitMapBackend::new(png, FIG_SIZE).into_drawing_area();
-        draw_fig3(&root, fig).map_err(|e| anyhow!("{e}"))?;
-        root.present()
-            .map_err(|e| anyhow!("{e}"))
-            .with_context(|| format!("writing {}", png.display()))?;
+        let root = BitMapBackend::new(png, size).into_drawing_area();
+        fig.draw(&root)
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(|e| anyhow!("writing {}: {e}", png.display()))?;
     }
+    let root = SVGBackend::new(svg, size).into_drawing_area();
+    fig.draw(&root)
+        .and_then(|()| root.present().map_err(|e| e.to_string()))
+        .map_err(|e| anyhow!("writing {}: {e}", svg.display()))
+}
+
+impl Figure for Fig3<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
     {
-        let root = SVGBackend::new(svg, FIG_SIZE).into_drawing_area();
-        draw_fig3(&root, fig).map_err(|e| anyhow!("{e}"))?;
-        root.present()
-            .map_err(|e| anyhow!("{e}"))
-            .with_context(|| format!("writing {}", svg.display()))?;
+        draw_fig3(root, self).map_err(|e| e.to_string())
     }
-    Ok(())
+}
+
+/// Writes the figure as PNG and SVG.
+pub fn write_fig3(fig: &Fig3<'_>, png: &Path, svg: &Path) -> Result<()> {
+    write_figure(fig, FIG_SIZE, png, svg)
 }
 
 fn closed(poly: &[P2]) -> Vec<(f64, f64)> {

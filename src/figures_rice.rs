@@ -6,12 +6,12 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use psps::Trajectory;
 
-use crate::figures::register_fonts;
+use crate::figures::{write_figure, Figure};
 
 /// One attempt in Fig. 5.
 #[derive(Debug, Clone, Copy)]
@@ -36,23 +36,21 @@ pub fn write_fig5(
     png: &Path,
     svg: &Path,
 ) -> Result<()> {
-    register_fonts();
-    let draw =
-        |root: &DrawingArea<_, Shift>| fig5(root, points, threshold_g, demo_g, learned_delta);
-    {
-        let root = BitMapBackend::new(png, SIZE).into_drawing_area();
-        draw(&root).map_err(|e| anyhow!("{}: {e}", png.display()))?;
-        root.present()
-            .map_err(|e| anyhow!("{}: {e}", png.display()))?;
+    struct F<'a>(&'a [MassPoint], f64, f64, Option<f64>);
+    impl Figure for F<'_> {
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+        where
+            DB::ErrorType: 'static,
+        {
+            fig5(root, self.0, self.1, self.2, self.3)
+        }
     }
-    {
-        let root = SVGBackend::new(svg, SIZE).into_drawing_area();
-        fig5(&root, points, threshold_g, demo_g, learned_delta)
-            .map_err(|e| anyhow!("{}: {e}", svg.display()))?;
-        root.present()
-            .map_err(|e| anyhow!("{}: {e}", svg.display()))?;
-    }
-    Ok(())
+    write_figure(
+        &F(points, threshold_g, demo_g, learned_delta),
+        SIZE,
+        png,
+        svg,
+    )
 }
 
 fn fig5<DB: DrawingBackend>(
@@ -143,20 +141,16 @@ where
 
 /// Writes Fig. 6 as PNG and SVG.
 pub fn write_fig6(demo: &Trajectory, learned: &Trajectory, png: &Path, svg: &Path) -> Result<()> {
-    register_fonts();
-    {
-        let root = BitMapBackend::new(png, SIZE).into_drawing_area();
-        fig6(&root, demo, learned).map_err(|e| anyhow!("{}: {e}", png.display()))?;
-        root.present()
-            .map_err(|e| anyhow!("{}: {e}", png.display()))?;
+    struct F<'a>(&'a Trajectory, &'a Trajectory);
+    impl Figure for F<'_> {
+        fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+        where
+            DB::ErrorType: 'static,
+        {
+            fig6(root, self.0, self.1)
+        }
     }
-    {
-        let root = SVGBackend::new(svg, SIZE).into_drawing_area();
-        fig6(&root, demo, learned).map_err(|e| anyhow!("{}: {e}", svg.display()))?;
-        root.present()
-            .map_err(|e| anyhow!("{}: {e}", svg.display()))?;
-    }
-    Ok(())
+    write_figure(&F(demo, learned), SIZE, png, svg)
 }
 
 /// Colours of the joints (Fig. 6): one per channel, cycling.

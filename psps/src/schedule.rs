@@ -71,12 +71,7 @@ impl PaperSchedule {
     /// splitting the bracket at `split` (in (0, 1); 0.5 = bisection).
     /// Errors name the parameter (`delta0`, `growth`, `split`).
     pub fn new(delta0: f64, growth: f64, split: f64) -> Result<Self, ConfigError> {
-        if !(delta0.is_finite() && delta0 > 0.0) {
-            return Err(ConfigError::new(
-                "delta0",
-                format!("must be a positive finite number (rad or px), got {delta0}"),
-            ));
-        }
+        positive_delta("delta0", delta0)?;
         if !(growth.is_finite() && growth > 1.0) {
             return Err(ConfigError::new(
                 "growth",
@@ -109,12 +104,7 @@ impl PaperSchedule {
     /// and `hi - lo < width` (rad or px, positive, finite). Default: never
     /// stop (the search runs its `iterations`).
     pub fn with_stop_width(mut self, width: f64) -> Result<Self, ConfigError> {
-        if !(width.is_finite() && width > 0.0) {
-            return Err(ConfigError::new(
-                "stop_width",
-                format!("must be a positive finite number (rad or px), got {width}"),
-            ));
-        }
+        positive_delta("stop_width", width)?;
         self.stop_width = Some(width);
         Ok(self)
     }
@@ -214,12 +204,7 @@ impl ProbabilisticBisection {
     /// [`PaperSchedule`] for a teacher who is never wrong). Errors name the
     /// parameter (`delta_max`, `p`).
     pub fn new(delta_max: f64, p: f64) -> Result<Self, ConfigError> {
-        if !(delta_max.is_finite() && delta_max > 0.0) {
-            return Err(ConfigError::new(
-                "delta_max",
-                format!("must be a positive finite number (rad or px), got {delta_max}"),
-            ));
-        }
+        positive_delta("delta_max", delta_max)?;
         if !(p > 0.5 && p < 1.0) {
             return Err(ConfigError::new(
                 "p",
@@ -267,12 +252,7 @@ impl ProbabilisticBisection {
     /// A stopping rule: `next_delta` returns `None` once the credible
     /// interval is narrower than `width` (rad or px, positive, finite).
     pub fn with_stop_width(mut self, width: f64) -> Result<Self, ConfigError> {
-        if !(width.is_finite() && width > 0.0) {
-            return Err(ConfigError::new(
-                "stop_width",
-                format!("must be a positive finite number (rad or px), got {width}"),
-            ));
-        }
+        positive_delta("stop_width", width)?;
         self.stop_width = Some(width);
         Ok(self)
     }
@@ -374,5 +354,18 @@ impl Schedule for ProbabilisticBisection {
 
     fn name(&self) -> String {
         format!("pb(delta_max={},p={})", self.delta_max, self.p)
+    }
+}
+
+/// `Ok` if `value` is a positive finite distance (rad or px); otherwise an
+/// error naming `parameter`.
+fn positive_delta(parameter: &'static str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            parameter,
+            format!("must be a positive finite number (rad or px), got {value}"),
+        ))
     }
 }

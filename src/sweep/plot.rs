@@ -6,55 +6,57 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::merge::ScheduleSummary;
+use crate::figures::{write_figure, Figure};
 
 /// Writes `cost_ratio.{png,svg}` and `failures.{png,svg}` into `dir`.
 pub fn sweep_bars(dir: &Path, s: &[ScheduleSummary]) -> Result<(), String> {
-    crate::figures::register_fonts();
-    for ext in ["png", "svg"] {
-        let p = dir.join(format!("cost_ratio.{ext}"));
-        let bars: Vec<(f64, f64, f64)> = s
-            .iter()
-            .map(|x| (x.cost_ratio_mean, x.cost_ratio_min, x.cost_ratio_max))
-            .collect();
-        draw(
-            &p,
-            ext,
-            s,
-            &bars,
+    let ratio: Vec<(f64, f64, f64)> = s
+        .iter()
+        .map(|x| (x.cost_ratio_mean, x.cost_ratio_min, x.cost_ratio_max))
+        .collect();
+    let failures: Vec<(f64, f64, f64)> = s
+        .iter()
+        .map(|x| (x.failures_mean, x.failures_mean, x.failures_mean))
+        .collect();
+    for (name, bars, title) in [
+        (
+            "cost_ratio",
+            &ratio,
             "cost ratio demo/learned (mean, min-max over seeds)",
-        )?;
-        let p = dir.join(format!("failures.{ext}"));
-        let bars: Vec<(f64, f64, f64)> = s
-            .iter()
-            .map(|x| (x.failures_mean, x.failures_mean, x.failures_mean))
-            .collect();
-        draw(
-            &p,
-            ext,
-            s,
-            &bars,
+        ),
+        (
+            "failures",
+            &failures,
             "failed attempts per run (mean over seeds)",
-        )?;
+        ),
+    ] {
+        write_figure(
+            &Bars { s, bars, title },
+            (900, 500),
+            &dir.join(format!("{name}.png")),
+            &dir.join(format!("{name}.svg")),
+        )
+        .map_err(|e| e.to_string())?;
     }
     Ok(())
 }
 
-fn draw(
-    path: &Path,
-    ext: &str,
-    s: &[ScheduleSummary],
-    bars: &[(f64, f64, f64)],
-    title: &str,
-) -> Result<(), String> {
-    let size = (900, 500);
-    if ext == "png" {
-        let root = BitMapBackend::new(path, size).into_drawing_area();
-        chart(&root, s, bars, title)?;
-        root.present().map_err(|e| e.to_string())
-    } else {
-        let root = SVGBackend::new(path, size).into_drawing_area();
-        chart(&root, s, bars, title)?;
-        root.present().map_err(|e| e.to_string())
+/// One bar chart: a bar (mean, min, max) per schedule.
+struct Bars<'a> {
+    s: &'a [ScheduleSummary],
+    bars: &'a [(f64, f64, f64)],
+    title: &'a str,
+}
+
+impl Figure for Bars<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        chart(root, self.s, self.bars, self.title)
     }
 }
 
