@@ -19,18 +19,18 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Once;
 use std::time::SystemTime;
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use plotters::prelude::*;
-use plotters::style::{register_font, FontStyle};
 use psps::{Query, Teacher, TeacherError, Trajectory};
 use psps_oracles::agreement::{
     best_threshold, confusion_of, pair_records, Confusion, MassSample, ThresholdFit, ThresholdGrid,
 };
 use psps_oracles::verdicts::{read_verdicts, VerdictRecord, VerdictWriter};
 use serde::Serialize;
+
+use crate::exit::bad_input;
 
 /// Command-line arguments of `psps compare`.
 #[derive(Debug, Clone, clap::Args)]
@@ -58,6 +58,24 @@ pub struct CompareArgs {
     /// measurement in the records, else the oracle's weighing of the demo).
     #[arg(long, value_name = "G")]
     pub demo_mass: Option<f64>,
+    /// rice-serving re-judging: the oracle's success threshold, a fraction of the demo's
+    /// mass (as `psps run --threshold`; the best-matching fraction is reported regardless).
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        value_name = "F",
+        conflicts_with = "against"
+    )]
+    pub threshold: f64,
+    /// rice-serving re-judging: the pile perturbation seed the candidates were shown with
+    /// (as `psps run --seed`; 0 = the settled pile as is).
+    #[arg(
+        long,
+        default_value_t = 0,
+        value_name = "S",
+        conflicts_with = "against"
+    )]
+    pub seed: u64,
 }
 
 /// What re-judging a scene's candidates needs.
@@ -81,35 +99,19 @@ pub struct SceneRef {
     pub demo: Option<PathBuf>,
 }
 
-/// Resolves `--scene NAME`: a path if it is one, else `scenes/NAME.toml` in
-/// the current folder, then in the repository this binary was built from.
+/// Resolves `--scene NAME|PATH` as `psps run` does ([`crate::scene::locate`])
+/// and reads the file's `kind` and `demo`. Errors are bad input naming the file.
 pub fn resolve_scene(name: &str) -> Result<SceneRef> {
-    let direct = PathBuf::from(name);
-    let candidates = [
-        direct.clone(),
-        PathBuf::from("scenes").join(format!("{name}.toml")),
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenes")
-            .join(format!("{name}.toml")),
-    ];
-    let path = candidates
-        .iter()
-        .find(|p| p.is_file())
-        .cloned()
-        .ok_or_else(|| {
-            anyhow!(
-                "scene `{name}`: no such file, and no scenes/{name}.toml here or in {}",
-                env!("CARGO_MANIFEST_DIR")
-            )
-        })?;
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let table: toml::Table =
-        toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let loc = crate::scene::locate(name)?;
+    let path = loc.path;
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(&path).map_err(|e| bad_input(format!("{shown}: {e}")))?;
+    let table: toml::Table = toml::from_str(&text)
+        .map_err(|e| bad_input(format!("{shown}: {}", e.to_string().trim_end())))?;
     let kind = table
         .get("kind")
         .and_then(|v| v.as_str())
-        .ok_or_else(|| anyhow!("{}: no top-level `kind = \"...\"`", path.display()))?
+        .ok_or_else(|| bad_input(format!("{shown}: no top-level `kind = \"...\"`")))?
         .to_string();
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     let demo = table
@@ -132,11 +134,11 @@ pub fn load_demo(scene: &SceneRef) -> Result<Option<Trajectory>> {
 
 /// Builds the oracle that re-judges candidates of `scene`:
 /// `feeding-2d` -> the 2D geometric oracle with the scene's demo (its `demo`
-/// file, else the generator's demo for its seed).
-///
-/// The lead completes this: `rice-serving` -> the scale oracle (issue 4),
-/// with its cached demo mass in [`Rejudge::demo_mass_g`].
-pub fn build_oracle(scene: &SceneRef) -> Result<Rejudge> {
+/// file, else the generator's demo for its seed); `rice-serving` -> the
+/// scale oracle (success iff the target bowl gets `threshold` x the demo's
+/// mass) on the scene's settled pile, perturbed by `seed` unless it is 0 (as
+/// `psps run --seed`), with the demo weighed once ([`Rejudge::demo_mass_g`]).
+pub fn build_oracle(scene: &SceneRef, threshold: f64, seed: u64) -> Result<Rejudge> {
     match scene.kind.as_str() {
         "feeding-2d" => {
             let s2 = psps_sim::feeding2d::Scene2d::read(&scene.path)?;
@@ -150,11 +152,55 @@ pub fn build_oracle(scene: &SceneRef) -> Result<Rejudge> {
                 demo_mass_g: None,
             })
         }
-        other => bail!(
-            "{}: `psps compare` cannot re-judge `{other}` scenes yet (no oracle wired in \
-             compare::build_oracle); compare two verdict files with --against instead",
-            scene.path.display()
-        ),
+        crate::scene::RICE_SERVING => {
+            use psps_oracles::scale::{ScaleConfig, ScaleOracle};
+            let rice = psps_sim::rice::RiceScene::from_file(&scene.path)?;
+            let demo = rice.demo().cloned().ok_or_else(|| {
+                bad_input(format!("{}: the scene has no `demo`", scene.path.display()))
+            })?;
+            let t = std::time::Instant::now();
+            let settled = rice.settle(0);
+            let perturb = (seed != 0).then_some(seed);
+            let mut oracle = ScaleOracle::with_settled(
+                settled,
+                demo.clone(),
+                ScaleConfig {
+                    threshold,
+                    pile_seed: 0,
+                    perturb_seed: perturb,
+                },
+            )
+            .with_hook(Box::new(|a, _| {
+                if let Some(i) = a.iteration {
+                    eprintln!(
+                        "compare: re-judged iteration {} (delta {}): {:.2} g in the target, {}",
+                        i + 1,
+                        crate::figures::fmt_delta(a.delta),
+                        a.summary.target_mass_g,
+                        if a.success { "success" } else { "failure" }
+                    );
+                }
+            }));
+            let demo_mass = oracle
+                .demo_mass_g(perturb)
+                .map_err(|e| bad_input(format!("{}: the demo: {e}", scene.path.display())))?;
+            eprintln!(
+                "compare: {}: pile settled and demo weighed ({demo_mass:.2} g) in {:.1} s; re-judging at {:.0}% of it",
+                scene.path.display(),
+                t.elapsed().as_secs_f64(),
+                threshold * 100.0
+            );
+            Ok(Rejudge {
+                teacher: Box::new(oracle),
+                demo,
+                demo_mass_g: Some(demo_mass),
+            })
+        }
+        other => Err(bad_input(format!(
+            "{}: `psps compare` cannot re-judge `{other}` scenes (it knows {}); compare two verdict files with --against instead",
+            scene.path.display(),
+            crate::scene::KINDS.join(", ")
+        ))),
     }
 }
 
@@ -224,9 +270,25 @@ pub struct CompareReport {
 
 /// Runs `psps compare`.
 pub fn compare(args: &CompareArgs) -> Result<()> {
-    let a = read_verdicts(&args.verdicts)?;
+    if args.against.is_none() && !(args.threshold > 0.0 && args.threshold <= 1.0) {
+        return Err(bad_input(format!(
+            "--threshold: expected a fraction in (0, 1], found {}",
+            args.threshold
+        )));
+    }
+    if let Some(m) = args.demo_mass {
+        if !(m.is_finite() && m > 0.0) {
+            return Err(bad_input(format!(
+                "--demo-mass: expected a positive mass in g, found {m}"
+            )));
+        }
+    }
+    let a = read_verdicts(&args.verdicts).map_err(|e| bad_input(format!("--verdicts: {e}")))?;
     if a.is_empty() {
-        bail!("{}: no verdicts", args.verdicts.display());
+        return Err(bad_input(format!(
+            "--verdicts {}: no verdicts in the file",
+            args.verdicts.display()
+        )));
     }
     let out_dir = args.out.clone().unwrap_or_else(|| {
         args.verdicts
@@ -239,7 +301,13 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
 
     let (b, mode, against, scene, oracle_demo_mass) = match &args.against {
         Some(path) => {
-            let b = read_verdicts(path)?;
+            let b = read_verdicts(path).map_err(|e| bad_input(format!("--against: {e}")))?;
+            if b.is_empty() {
+                return Err(bad_input(format!(
+                    "--against {}: no verdicts in the file",
+                    path.display()
+                )));
+            }
             (b, "files", path.display().to_string(), None, None)
         }
         None => {
@@ -248,7 +316,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
                 None => single_scene(&a, &args.verdicts)?,
             };
             let scene = resolve_scene(&scene_name)?;
-            let mut rj = build_oracle(&scene)?;
+            let mut rj = build_oracle(&scene, args.threshold, args.seed)?;
             let path = out_dir.join("rejudged.jsonl");
             let b = rejudge(&a, &mut rj, &scene_name, &path)?;
             files.push(path.display().to_string());
@@ -416,12 +484,12 @@ fn single_scene(records: &[VerdictRecord], file: &Path) -> Result<String> {
     scenes.dedup();
     match scenes.as_slice() {
         [one] => Ok(one.to_string()),
-        many => bail!(
+        many => Err(bad_input(format!(
             "{}: the verdicts name {} scenes ({}): choose one with --scene",
             file.display(),
             many.len(),
             many.join(", ")
-        ),
+        ))),
     }
 }
 
@@ -619,16 +687,6 @@ pub fn report_text(r: &CompareReport) -> String {
     t
 }
 
-static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-static REGISTER: Once = Once::new();
-
-fn register_fonts() {
-    REGISTER.call_once(|| {
-        // Same family as figures.rs; registering twice just replaces the entry.
-        let _ = register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
-
 /// What the mass figure shows.
 struct MassFigure<'a> {
     /// `(reference success, other success, mass g)` per paired candidate.
@@ -644,20 +702,19 @@ struct MassFigure<'a> {
 const MASS_FIG_SIZE: (u32, u32) = (720, 540);
 
 fn write_mass_figure(fig: &MassFigure<'_>, png: &Path, svg: &Path) -> Result<()> {
-    register_fonts();
+    crate::figures::write_figure(fig, MASS_FIG_SIZE, png, svg)
+}
+
+impl crate::figures::Figure for MassFigure<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> std::result::Result<(), String>
+    where
+        DB::ErrorType: 'static,
     {
-        let root = BitMapBackend::new(png, MASS_FIG_SIZE).into_drawing_area();
-        draw_mass(&root, fig).map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
-        root.present()
-            .map_err(|e| anyhow!("writing {}: {e}", png.display()))?;
+        draw_mass(root, self).map_err(|e| e.to_string())
     }
-    {
-        let root = SVGBackend::new(svg, MASS_FIG_SIZE).into_drawing_area();
-        draw_mass(&root, fig).map_err(|e| anyhow!("drawing {}: {e}", svg.display()))?;
-        root.present()
-            .map_err(|e| anyhow!("writing {}: {e}", svg.display()))?;
-    }
-    Ok(())
 }
 
 /// A strip plot: x = the reference's verdict (failure | success, with a
@@ -831,6 +888,8 @@ mod tests {
             out: Some(out.clone()),
             mass_key: "target_mass_g".into(),
             demo_mass: Some(30.0),
+            threshold: 0.5,
+            seed: 0,
         };
         compare(&args).unwrap();
         let j: serde_json::Value =
@@ -878,6 +937,8 @@ mod tests {
             out: Some(dir.join("out")),
             mass_key: "target_mass_g".into(),
             demo_mass: None,
+            threshold: 0.5,
+            seed: 0,
         };
         compare(&args).unwrap();
         let j: serde_json::Value = serde_json::from_str(
@@ -922,7 +983,7 @@ mod tests {
     fn rejudge_feeding_2d_with_the_geometric_oracle() {
         let scene = resolve_scene("feeding-2d").unwrap();
         assert_eq!(scene.kind, "feeding-2d");
-        let rj = build_oracle(&scene).unwrap();
+        let rj = build_oracle(&scene, 0.5, 0).unwrap();
         assert_eq!(rj.teacher.name(), "oracle-2d");
         let demo = rj.demo.clone();
         let down = shifted(&demo, 0.0, 150.0);
@@ -971,6 +1032,8 @@ mod tests {
             out: None,
             mass_key: "target_mass_g".into(),
             demo_mass: None,
+            threshold: 0.5,
+            seed: 0,
         };
         compare(&args).unwrap();
         let out = dir.join("compare");

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use psps::Trajectory;
-use psps_sim::rice::{rollout, RiceScene, RolloutOptions};
+use psps_sim::rice::{rollout, RiceScene, RolloutOptions, SceneConfig};
 
 use crate::exit::{bad_input, internal};
 use crate::scene;
@@ -31,12 +31,22 @@ pub struct EvalArgs {
     /// Write the rollout to this rerun file.
     #[arg(long, value_name = "FILE.rrd")]
     pub rerun: Option<PathBuf>,
+    /// Bring your own URDF (instead of the scene's).
+    #[command(flatten)]
+    pub urdf: crate::bridge::UrdfArgs,
 }
 
 /// Runs `psps eval`: exit 0 when the rollout is valid, 1 when it is not (blow-up, grains flying off).
 pub fn execute(args: &EvalArgs) -> Result<u8> {
     let loc = scene::locate(&args.scene)?;
-    let scene = RiceScene::from_file(&loc.path)?;
+    let scene = match args.urdf.robot_model()? {
+        None => RiceScene::from_file(&loc.path)?,
+        Some(model) => {
+            let cfg = SceneConfig::from_file(&loc.path).map_err(|e| bad_input(e.to_string()))?;
+            RiceScene::from_config_with_robot(cfg, &loc.path, Some(model))
+                .map_err(|e| bad_input(e.to_string()))?
+        }
+    };
     let traj = match &args.traj {
         Some(p) => Trajectory::read(p)?,
         None => scene.demo().cloned().ok_or_else(|| {
@@ -81,7 +91,13 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
             serde_json::to_string_pretty(&s).map_err(|e| internal("serializing the summary", e))?;
         println!("{text}");
     } else {
-        println!("psps eval: {} on {} (seed {})", shown, loc.name, args.seed);
+        println!(
+            "psps eval: {} on {} with {} (seed {})",
+            shown,
+            loc.name,
+            args.urdf.describe(),
+            args.seed
+        );
         println!(
             "  target {:.2} g (scale {:.2} g), spoon {:.2} g, source {:.2} g, spilled {:.2} g, lost {} grains; total {:.2} g",
             s.target_mass_g, s.scale_target_g, s.spoon_mass_g, s.source_mass_g, s.spilled_mass_g, s.lost_particles, s.total_mass_g

@@ -72,7 +72,7 @@ pub fn internal(context: impl Into<String>, source: impl Into<anyhow::Error>) ->
 /// The exit code for an error: the first error in the chain (outermost
 /// first) that is one of the known types decides. Bad input: [`BadInput`],
 /// `psps::TrajectoryError` (a demo file), `psps::ConfigError` (a search
-/// parameter), `psps_sim::feeding2d::SceneError` (a scene file),
+/// parameter), `psps_sim::feeding2d::SceneError` and `psps_sim::rice::SceneError` (a scene file),
 /// `ChannelsError` (a demo the scene cannot use). Internal: [`Internal`] and
 /// anything else.
 pub fn classify(err: &anyhow::Error) -> u8 {
@@ -84,6 +84,7 @@ pub fn classify(err: &anyhow::Error) -> u8 {
             || cause.is::<psps::TrajectoryError>()
             || cause.is::<psps::ConfigError>()
             || cause.is::<SceneError>()
+            || cause.is::<psps_sim::rice::SceneError>()
             || cause.is::<ChannelsError>()
         {
             return BAD_INPUT;

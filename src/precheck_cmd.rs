@@ -87,6 +87,10 @@ pub struct PrecheckArgs {
     /// Resolution of --find-max (rad).
     #[arg(long, value_name = "RAD", default_value_t = precheck::DEFAULT_FIND_MAX_RESOLUTION, requires = "find_max")]
     pub resolution: f64,
+
+    /// Bring your own URDF (instead of the scene's).
+    #[command(flatten)]
+    pub urdf: crate::bridge::UrdfArgs,
 }
 
 impl PrecheckArgs {
@@ -111,7 +115,17 @@ pub fn execute(args: &PrecheckArgs) -> Result<u8> {
         ));
     }
     let loc = scene::locate(&args.scene)?;
-    let s = PrecheckScene::load(&loc.path).map_err(|e| bad_input(e.to_string()))?;
+    let robot = args.urdf.robot_model()?;
+    let s =
+        PrecheckScene::load_with_robot(&loc.path, robot).map_err(|e| bad_input(e.to_string()))?;
+    if !args.json {
+        println!(
+            "psps precheck: scene {} with {} (robot `{}`)",
+            loc.name,
+            args.urdf.describe(),
+            s.robot.name()
+        );
+    }
     let pc = Prechecker::new(&s.robot, &s.geometry, &s.demo, &args.limits())
         .map_err(|e| bad_input(format!("--scene {}: {e}", args.scene)))?;
     if args.find_max {

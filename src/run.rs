@@ -126,7 +126,18 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 0, value_name = "S")]
     pub seed: u64,
 
-    /// rice-serving: do not write run.rrd (the rerun recording of every rollout).
+    /// Where the rerun recording goes: `file` (the default: <out>/run.rrd; rice-serving logs every
+    /// rollout, feeding-2d logs the candidates only with --teacher human), `FILE.rrd`, `connect`
+    /// (live to a running viewer at rerun+http://127.0.0.1:9876/proxy: start one with `rerun`),
+    /// `connect=URL`, or `off`.
+    #[arg(
+        long,
+        default_value = "file",
+        value_name = "file|FILE.rrd|connect[=URL]|off"
+    )]
+    pub rerun: String,
+
+    /// The same as --rerun off.
     #[arg(long)]
     pub no_rerun: bool,
 
@@ -145,6 +156,10 @@ pub struct RunArgs {
     /// that otherwise runs before the first attempt and stops the run if it fails.
     #[arg(long)]
     pub skip_precheck: bool,
+
+    /// rice-serving: bring your own URDF (instead of the scene's).
+    #[command(flatten)]
+    pub urdf: crate::bridge::UrdfArgs,
 }
 
 /// A validated run configuration (units of delta: the scene's, px or rad).
@@ -226,11 +241,85 @@ pub fn teacher_choice(s: &str) -> Result<TeacherChoice> {
     }
 }
 
+/// Where `--rerun` sends the recording.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RerunTarget {
+    /// No recording.
+    Off,
+    /// A `.rrd` file.
+    File(PathBuf),
+    /// Live to a running viewer at this gRPC URL (`rerun+http://HOST:PORT/proxy`).
+    Connect(String),
+}
+
+/// The default viewer URL of `--rerun connect` (the rerun viewer's own default).
+pub const DEFAULT_VIEWER_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+impl RerunTarget {
+    /// Where a person can watch, for messages.
+    pub fn describe(&self) -> String {
+        match self {
+            RerunTarget::Off => "nowhere (--rerun off)".into(),
+            RerunTarget::File(p) => {
+                format!("{} (open it with `rerun {}`)", p.display(), p.display())
+            }
+            RerunTarget::Connect(u) => format!("the rerun viewer at {u}"),
+        }
+    }
+}
+
+/// Parses `--rerun` (and `--no-rerun`); `file` means `<out>/run.rrd`, and only
+/// if `file_by_default` (a plain `file` is otherwise `off`, so feeding-2d runs
+/// by the oracle write no recording unless asked for a path or a viewer).
+pub fn rerun_target(args: &RunArgs, out: &Path, file_by_default: bool) -> Result<RerunTarget> {
+    let v = args.rerun.trim();
+    if args.no_rerun {
+        if v != "file" && v != "off" {
+            return Err(bad_input(format!(
+                "--no-rerun and --rerun {v} contradict each other: give one"
+            )));
+        }
+        return Ok(RerunTarget::Off);
+    }
+    let t = match v {
+        "off" | "none" => RerunTarget::Off,
+        "file" if file_by_default => RerunTarget::File(out.join("run.rrd")),
+        "file" => RerunTarget::Off,
+        "connect" => RerunTarget::Connect(DEFAULT_VIEWER_URL.into()),
+        _ => match v.strip_prefix("connect=") {
+            Some(u) if !u.is_empty() => RerunTarget::Connect(u.to_string()),
+            Some(_) => {
+                return Err(bad_input(
+                    "--rerun connect=: expected a URL after `=`, e.g. connect=rerun+http://127.0.0.1:9876/proxy",
+                ))
+            }
+            None if v.ends_with(".rrd") => RerunTarget::File(PathBuf::from(v)),
+            None => {
+                return Err(bad_input(format!(
+                    "--rerun: expected `file`, a path ending in .rrd, `connect`, `connect=URL` or `off`, found `{v}`"
+                )))
+            }
+        },
+    };
+    #[cfg(not(feature = "rerun"))]
+    if t != RerunTarget::Off && v != "file" {
+        return Err(bad_input(
+            "--rerun: this build has no rerun support (feature `rerun`); use --rerun off",
+        ));
+    }
+    #[cfg(not(feature = "rerun"))]
+    let t = RerunTarget::Off;
+    Ok(t)
+}
+
 /// Wraps `oracle` as `--teacher` asks, recording every verdict to
-/// `<out>/verdicts.jsonl`.
+/// `<out>/verdicts.jsonl`. A human also gets each candidate as a CSV under
+/// `<out>/candidates/`, and shown by `show` if given (e.g. its rollout
+/// logged to rerun).
 pub fn make_teacher<'a>(
     choice: &TeacherChoice,
     oracle: Box<dyn Teacher + 'a>,
+    show: Option<Box<dyn psps_oracles::human::Presenter + 'a>>,
     out: &Path,
     scene: &str,
     unit: &str,
@@ -240,11 +329,17 @@ pub fn make_teacher<'a>(
     use psps_oracles::verdicts::{RecordingTeacher, VerdictWriter};
     let inner: Box<dyn Teacher + 'a> = match choice {
         TeacherChoice::Oracle => oracle,
-        TeacherChoice::Human => Box::new(HumanTeacher::terminal().with_unit(unit).with_presenter(
-            CsvPresenter {
-                dir: out.join("candidates"),
-            },
-        )),
+        TeacherChoice::Human => {
+            let mut h = HumanTeacher::terminal()
+                .with_unit(unit)
+                .with_presenter(CsvPresenter {
+                    dir: out.join("candidates"),
+                });
+            if let Some(p) = show {
+                h = h.with_boxed_presenter(p);
+            }
+            Box::new(h)
+        }
         TeacherChoice::Replay(f) => Box::new(
             ReplayTeacher::from_path(f)
                 .map_err(|e| bad_input(format!("--teacher replay:{}: {e}", f.display())))?,
@@ -283,6 +378,7 @@ pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
         )));
     }
     teacher_choice(&args.teacher)?;
+    rerun_target(args, Path::new("."), true)?; // the syntax, before any work
     if args.trials == 0 {
         return Err(bad_input("--trials: expected a whole number >= 1, found 0"));
     }
@@ -302,6 +398,10 @@ pub fn execute(args: &RunArgs) -> Result<u8> {
     let scene = scene::load(&loc)?;
     let cfg = resolve(args, &scene)?;
     match &scene {
+        Scene::Feeding2d(_) if args.urdf.urdf.is_some() => Err(bad_input(format!(
+            "--urdf: the 2D scene {} has no robot; --urdf is for rice-serving",
+            loc.name
+        ))),
         Scene::Feeding2d(s) => execute_feeding2d(args, &loc, s, &cfg),
         Scene::RiceServing { .. } => crate::run_rice::execute(
             args,
@@ -311,7 +411,6 @@ pub fn execute(args: &RunArgs) -> Result<u8> {
                 threshold: args.threshold,
                 trials: args.trials,
                 seed: args.seed,
-                rerun: !args.no_rerun,
                 skip_precheck: args.skip_precheck,
             },
         ),
@@ -643,9 +742,36 @@ fn execute_feeding2d(
         );
     }
 
+    let choice = teacher_choice(&args.teacher)?;
+    let target = rerun_target(args, &out, choice == TeacherChoice::Human)?;
+    #[cfg(feature = "rerun")]
+    let rec = crate::rrd::open_target(&target, "psps_run")?;
+    #[cfg(feature = "rerun")]
+    if let Some(r) = &rec {
+        crate::rrd::log_world_2d(r, &scene.world);
+        crate::rrd::log_path_2d(r, "demo", &demo, None, [40, 40, 40])?;
+        println!("  rerun: candidates logged to {}", target.describe());
+    }
+
     let start = Instant::now();
     let n = cfg.iterations;
     let mut observer = |r: &IterationRecord| {
+        #[cfg(feature = "rerun")]
+        if let Some(rec) = &rec {
+            crate::rrd::log_iteration(rec, r);
+            let rgb = if r.verdict.success {
+                [40, 150, 40]
+            } else {
+                [200, 40, 40]
+            };
+            let _ = crate::rrd::log_path_2d(
+                rec,
+                &format!("attempts/{}", r.iteration),
+                &r.candidate,
+                Some(r.iteration),
+                rgb,
+            );
+        }
         println!(
             "  iter {}/{}  delta = {:>9} px  {:<7}  cost {:.4e}  fd {:.4e}  D = {:.4e}  {:>7.3} s  {}",
             r.iteration + 1,
@@ -659,16 +785,43 @@ fn execute_feeding2d(
             r.verdict.reason
         );
     };
-    let choice = teacher_choice(&args.teacher)?;
+    #[cfg(feature = "rerun")]
+    let show: Option<Box<dyn psps_oracles::human::Presenter + '_>> = rec.as_ref().map(|r| {
+        let shown_in = target.describe();
+        Box::new(
+            move |q: &psps::Query<'_>, _s: &psps_oracles::human::CandidateSummary| {
+                crate::rrd::log_path_2d(
+                    r,
+                    "candidate",
+                    q.candidate,
+                    Some(q.iteration),
+                    [30, 90, 220],
+                )
+                .map_err(|e| e.to_string())?;
+                Ok(vec![format!(
+                    "drawn as `candidate` (blue; the demo in black) in {shown_in}"
+                )])
+            },
+        ) as Box<dyn psps_oracles::human::Presenter + '_>
+    });
+    #[cfg(not(feature = "rerun"))]
+    let show = None;
     let mut teacher = make_teacher(
         &choice,
         Box::new(GeometricOracle::new(scene.world.clone())),
+        show,
         &out,
         &loc.name,
         "px",
     )?;
+    let teacher_name = teacher.name();
     let outcome = run_feeding2d_with(&demo, cfg, teacher.as_mut(), &mut observer)?;
+    drop(teacher);
     let wall = start.elapsed().as_secs_f64();
+    #[cfg(feature = "rerun")]
+    if let Some(r) = rec {
+        crate::rrd::close_target(r, &target)?;
+    }
 
     let summary = summarize(
         &loc.name,
@@ -677,7 +830,7 @@ fn execute_feeding2d(
         &demo,
         source,
         "px",
-        &teacher.name(),
+        &teacher_name,
         cfg,
         &outcome,
         wall,

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use psps::{IterationRecord, SearchOutcome, Teacher, Trajectory};
+use psps_oracles::human::{Presenter, RolloutPresenter};
 use psps_oracles::scale::{Attempt, ScaleConfig, ScaleOracle};
 use psps_sim::rice::{RiceScene, SettledScene};
 use serde::Serialize;
@@ -26,8 +27,6 @@ pub struct RiceOptions {
     pub trials: usize,
     /// Seed: 0 = the settled pile as is; otherwise the pile is perturbed by it.
     pub seed: u64,
-    /// Write `run.rrd` (rerun) with every rollout.
-    pub rerun: bool,
     /// Do not run the safety pre-check of the delta0 candidate.
     pub skip_precheck: bool,
 }
@@ -38,6 +37,8 @@ pub struct RiceSummary {
     /// The keys every run writes.
     #[serde(flatten)]
     pub base: Summary,
+    /// The robot description the rollouts used (`--urdf FILE`, else the scene's `urdf`).
+    pub urdf: String,
     /// Mass the demonstration delivered to the target bowl (g).
     pub demo_mass_g: f64,
     /// Success threshold (g): `threshold` x `demo_mass_g`.
@@ -106,7 +107,15 @@ fn load_demo(args: &RunArgs, scene: &RiceScene) -> Result<(Trajectory, DemoSourc
 
 /// Runs PSPS on a rice-serving scene.
 pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOptions) -> Result<u8> {
-    let scene = RiceScene::from_file(&loc.path)?;
+    let scene = match args.urdf.robot_model()? {
+        None => RiceScene::from_file(&loc.path)?,
+        Some(model) => {
+            let cfg = psps_sim::rice::SceneConfig::from_file(&loc.path)
+                .map_err(|e| bad_input(e.to_string()))?;
+            RiceScene::from_config_with_robot(cfg, &loc.path, Some(model))
+                .map_err(|e| bad_input(e.to_string()))?
+        }
+    };
     let (demo, source) = load_demo(args, &scene)?;
     let out = args
         .out
@@ -116,9 +125,10 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
 
     let c = scene.config();
     println!(
-        "psps run: scene {} ({}), demo {} ({} waypoints, {:.2} s)",
+        "psps run: scene {} ({}), {}, demo {} ({} waypoints, {:.2} s)",
         loc.name,
         loc.path.display(),
+        args.urdf.describe(),
         source.describe(),
         demo.len(),
         demo.duration()
@@ -145,14 +155,12 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         println!("  pre-check of delta0 skipped (--skip-precheck)");
     } else {
         let t = Instant::now();
+        // the model the rollouts use (the scene's URDF or --urdf)
+        let model = scene
+            .robot_model()
+            .ok_or_else(|| internal("pre-check", anyhow::anyhow!("the scene has no robot")))?;
         let pc = psps_oracles::precheck::Prechecker::new(
-            &psps_sim::robot::RobotModel::from_urdf_file(
-                scene
-                    .file()
-                    .parent()
-                    .unwrap_or(Path::new(""))
-                    .join(&scene.config().urdf),
-            )?,
+            model,
             scene.geometry(),
             &demo,
             &psps_oracles::precheck::PrecheckLimits::default(),
@@ -197,19 +205,31 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         }
     );
 
+    let choice = run::teacher_choice(&args.teacher)?;
+    let human = choice == run::TeacherChoice::Human;
+    if human && opts.trials > 1 {
+        eprintln!(
+            "note: --trials {} is for the oracle; a person answers each candidate once (one rollout shown)",
+            opts.trials
+        );
+    }
+    let target = run::rerun_target(args, &out, true)?;
     #[cfg(feature = "rerun")]
-    let rec = if opts.rerun {
-        Some(crate::rrd::open(&out.join("run.rrd"), "psps_run")?)
-    } else {
-        None
-    };
+    let rec = crate::rrd::open_target(&target, "psps_run")?;
+    if target != run::RerunTarget::Off {
+        println!("  rerun: every rollout logged to {}", target.describe());
+    }
 
     let start = Instant::now();
-    let progress = |a: &Attempt, _r: &psps_sim::rice::RolloutRecord| {
+    let progress = move |a: &Attempt, _r: &psps_sim::rice::RolloutRecord| {
         let what = match a.iteration {
             None => "demo".to_string(),
             Some(i) => format!("iter {}/{}", i + 1, cfg.iterations),
         };
+        if human && a.iteration.is_some() {
+            // the person's answer must be their own: no mass, no verdict
+            return;
+        }
         println!(
             "  {what:<10} delta = {:>8} rad  {:>7.2} g in the target (scale {:>7.2} g)  {:<7}  {:>7.1} s  {}",
             figures::fmt_delta(a.delta),
@@ -249,16 +269,23 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         }
         let _ = r;
     };
-    let choice = run::teacher_choice(&args.teacher)?;
-    let judged: Box<dyn Teacher + '_> = if opts.trials > 1 {
-        Box::new(
-            psps::RepeatedTrials::new(&mut oracle, opts.trials, opts.seed)
-                .map_err(run::flag_error)?,
-        )
+    // A person watches each candidate's rollout (one, whatever --trials) in
+    // the recording; the oracle judges with --trials rollouts.
+    let (judged, show): (Box<dyn Teacher + '_>, Option<Box<dyn Presenter + '_>>) = if human {
+        let show = (target != run::RerunTarget::Off).then(|| {
+            Box::new(RolloutPresenter::new(
+                Box::new(&mut oracle),
+                target.describe(),
+            )) as Box<dyn Presenter + '_>
+        });
+        (Box::new(NoOracle), show)
     } else {
-        Box::new(&mut oracle)
+        (
+            psps::with_trials(&mut oracle, opts.trials, opts.seed).map_err(run::flag_error)?,
+            None,
+        )
     };
-    let mut teacher = run::make_teacher(&choice, judged, &out, &loc.name, "rad")?;
+    let mut teacher = run::make_teacher(&choice, judged, show, &out, &loc.name, "rad")?;
     let teacher_name = teacher.name();
     let outcome: SearchOutcome = psps::search(
         &demo,
@@ -282,7 +309,25 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         &outcome,
         wall + settle_wall,
     );
-    let mass_of = |r: &IterationRecord, key: &str| measured(r, key).unwrap_or(f64::NAN);
+    let attempts = oracle.attempts().to_vec();
+    // A human's verdicts carry no masses: take them from the rollout the
+    // person watched (same candidate, same iteration), if there was one.
+    let watched = |r: &IterationRecord, key: &str| {
+        let id = r.candidate.content_hash();
+        attempts
+            .iter()
+            .rev()
+            .find(|a| a.iteration == Some(r.iteration) && a.candidate_id == id)
+            .map(|a| match key {
+                "scale_reading_g" => a.summary.scale_target_g,
+                _ => a.summary.target_mass_g,
+            })
+    };
+    let mass_of = |r: &IterationRecord, key: &str| {
+        measured(r, key)
+            .or_else(|| watched(r, key))
+            .unwrap_or(f64::NAN)
+    };
     let masses: Vec<f64> = outcome
         .history
         .iter()
@@ -296,12 +341,21 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     let learned_mass = outcome
         .best_record()
         .map_or(demo_mass, |r| mass_of(r, "target_mass_g"));
-    let attempts = oracle.attempts().to_vec();
     let (sim_s, wall_s) = attempts.iter().fold((0.0, 0.0), |(a, b), x| {
         (a + x.summary.sim_time_s, b + x.summary.wall_time_s)
     });
     let summary = RiceSummary {
         base,
+        urdf: match &args.urdf.urdf {
+            Some(p) => p.display().to_string(),
+            None => scene
+                .file()
+                .parent()
+                .unwrap_or(Path::new(""))
+                .join(&scene.config().urdf)
+                .display()
+                .to_string(),
+        },
         demo_mass_g: demo_mass,
         threshold_g: opts.threshold * demo_mass,
         threshold: opts.threshold,
@@ -320,7 +374,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     drop(oracle);
     #[cfg(feature = "rerun")]
     if let Some(r) = rec {
-        crate::rrd::close(r, &out.join("run.rrd"))?;
+        crate::rrd::close_target(r, &target)?;
     }
 
     let s = &summary.base;
@@ -445,12 +499,10 @@ pub fn sweep_run(
     );
     oracle.demo_mass_g(perturb).map_err(|e| e.to_string())?;
     let mut schedule = crate::sweep::exec::schedule_for(spec, delta0, &demo, cfg)?;
-    let outcome = if spec.trials > 1 {
-        let mut t = psps::RepeatedTrials::new(&mut oracle, spec.trials, spec.seed)
-            .map_err(|e| e.to_string())?;
-        psps::search(&demo, cfg, schedule.as_mut(), &mut t, &mut |_| {})
-    } else {
-        psps::search(&demo, cfg, schedule.as_mut(), &mut oracle, &mut |_| {})
+    let outcome = {
+        let mut t =
+            psps::with_trials(&mut oracle, spec.trials, spec.seed).map_err(|e| e.to_string())?;
+        psps::search(&demo, cfg, schedule.as_mut(), t.as_mut(), &mut |_| {})
     }
     .map_err(|e| e.to_string())?;
     let mass = outcome
@@ -458,4 +510,19 @@ pub fn sweep_run(
         .and_then(|r| measured(r, "target_mass_g"))
         .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
     Ok(crate::sweep::exec::outcome_row(&outcome, mass))
+}
+
+/// The teacher slot of a human run: never asked (the person answers).
+struct NoOracle;
+
+impl Teacher for NoOracle {
+    fn judge(&mut self, _query: &psps::Query<'_>) -> Result<psps::Verdict, psps::TeacherError> {
+        Err(psps::TeacherError::Failed(
+            "internal: the oracle slot of a human run was asked".into(),
+        ))
+    }
+
+    fn name(&self) -> String {
+        "none".into()
+    }
 }

@@ -266,3 +266,31 @@ fn rice_serving_flags_are_checked_first() {
     let o = run(&["--scene", "rice-serving", "--trials", "0"]);
     assert_bad_input(&o, &["--trials"]);
 }
+
+/// A broken rice-serving scene file is bad input for every command that
+/// reads it, naming the file and the field.
+#[test]
+fn a_broken_rice_scene_is_bad_input_everywhere() {
+    let dir = tmp();
+    let good = std::fs::read_to_string(repo().join("scenes/rice-serving.toml")).unwrap();
+    let good = good.replace(
+        "\"../assets/",
+        &format!("\"{}/", repo().join("assets").display()),
+    );
+    let bad = good.replace("count = 1500", "count = -3");
+    assert_ne!(bad, good, "the particle count line moved");
+    let p = write(dir.path(), "broken.toml", &bad);
+    let s = p.to_str().unwrap();
+    for args in [
+        vec!["eval", "--scene", s],
+        vec!["run", "--scene", s, "--iterations", "1"],
+        vec!["precheck", "--scene", s, "--delta", "0.1"],
+    ] {
+        let o = psps(dir.path(), &args);
+        assert_bad_input(&o, &["broken.toml", "count"]);
+    }
+    let missing_demo = good.replace("rice-serving.csv", "no-such-demo.csv");
+    let p = write(dir.path(), "nodemo.toml", &missing_demo);
+    let o = psps(dir.path(), &["eval", "--scene", p.to_str().unwrap()]);
+    assert_bad_input(&o, &["nodemo.toml", "no-such-demo.csv"]);
+}

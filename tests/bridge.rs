@@ -586,3 +586,191 @@ fn export_csv_then_import_round_trips_exactly() {
     assert_eq!(back, traj);
     assert_eq!(back.content_hash(), traj.content_hash());
 }
+
+// ---- bring your own URDF (`--urdf`, `--package-path`, `--primitive-fallback`) ----
+
+/// A copy of the bundled pepper.urdf in `dir` with the left forearm's
+/// collision cylinder replaced by the STL mesh `mesh` (a path relative to
+/// the URDF, written as the cylinder's bounding box unless `write_mesh` is
+/// false) and the spoon mount (`SpoonMount`, `spoon_mount`, `SpoonBowl`,
+/// `spoon_bowl`) removed.
+fn user_urdf(dir: &Path, mesh: &str, write_mesh: bool) -> PathBuf {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/pepper/pepper.urdf"),
+    )
+    .unwrap();
+    let cylinder = r#"    <collision name="forearm_proximal">
+      <origin xyz="0.0445 0 -0.001" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.036" length="0.081"/></geometry>
+    </collision>"#;
+    // the left forearm's (the right one has the same cylinder)
+    let at = text
+        .find(r#"<link name="LForeArm">"#)
+        .expect("pepper.urdf changed");
+    let next_link = at + 1 + text[at + 1..].find("<link ").unwrap();
+    assert!(
+        text[at..next_link].contains(cylinder),
+        "pepper.urdf changed"
+    );
+    let meshed = format!(
+        r#"    <collision name="forearm_proximal">
+      <origin xyz="0.0445 0 -0.001" rpy="0 0 0"/>
+      <geometry><mesh filename="{mesh}" scale="1 1 1"/></geometry>
+    </collision>"#
+    );
+    let text = format!(
+        "{}{}",
+        &text[..at],
+        text[at..].replacen(cylinder, &meshed, 1)
+    );
+    let a = text.find(r#"<joint name="SpoonMount""#).unwrap();
+    let end = r#"<link name="spoon_bowl"/>"#;
+    let b = text.find(end).unwrap() + end.len();
+    let text = format!("{}{}", &text[..a], &text[b..]);
+    assert!(!text.contains("spoon_mount"));
+    if write_mesh {
+        std::fs::create_dir_all(dir.join("meshes")).unwrap();
+        std::fs::write(
+            dir.join(mesh),
+            psps_sim::urdf_resolve::box_stl([-0.0405, -0.036, -0.036], [0.0405, 0.036, 0.036]),
+        )
+        .unwrap();
+    }
+    let p = dir.join("my_pepper.urdf");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn precheck_runs_on_a_user_urdf_with_a_mesh_and_no_spoon_mount() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = user_urdf(dir.path(), "meshes/forearm.stl", true);
+    let o = psps(&[
+        "precheck",
+        "--scene",
+        "rice-serving",
+        "--delta",
+        "0.1",
+        "--urdf",
+        s(&urdf),
+    ]);
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), stderr(&o));
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "exit {:?}\nstdout:\n{out}\nstderr:\n{err}",
+        o.status.code()
+    );
+    assert!(
+        err.contains("note:") && err.contains("my_pepper.urdf") && err.contains("spoon_mount"),
+        "{err}"
+    );
+    assert!(err.contains("l_wrist"), "{err}");
+    assert!(
+        out.contains("my_pepper.urdf"),
+        "the header names the URDF:\n{out}"
+    );
+    assert!(out.contains("SAFE"), "{out}");
+}
+
+#[test]
+fn a_missing_mesh_is_bad_input_unless_primitive_fallback() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = user_urdf(dir.path(), "meshes/forearm_missing.stl", false);
+    let base = [
+        "precheck",
+        "--scene",
+        "rice-serving",
+        "--delta",
+        "0.1",
+        "--urdf",
+        s(&urdf),
+    ];
+    let o = psps(&base);
+    assert_bad_input(
+        &o,
+        &["link `LForeArm`", "forearm_missing.stl", "my_pepper.urdf"],
+    );
+    let mut with = base.to_vec();
+    with.push("--primitive-fallback");
+    let o = psps(&with);
+    let err = stderr(&o);
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "exit {:?}\nstderr:\n{err}",
+        o.status.code()
+    );
+    assert!(
+        err.contains("warning:") && err.contains("forearm_missing.stl") && err.contains("box"),
+        "{err}"
+    );
+    // a package:// reference nobody can resolve names the package and the flag
+    let pkg = user_urdf(
+        dir.path(),
+        "package://pepper_meshes/meshes/forearm.stl",
+        false,
+    );
+    let o = psps(&["precheck", "--delta", "0.1", "--urdf", s(&pkg)]);
+    assert_bad_input(&o, &["pepper_meshes", "--package-path", "link `LForeArm`"]);
+    // ... and resolves with --package-path
+    std::fs::create_dir_all(dir.path().join("pkgs/pepper_meshes/meshes")).unwrap();
+    std::fs::write(
+        dir.path().join("pkgs/pepper_meshes/meshes/forearm.stl"),
+        psps_sim::urdf_resolve::box_stl([-0.0405, -0.036, -0.036], [0.0405, 0.036, 0.036]),
+    )
+    .unwrap();
+    let pkgs = dir.path().join("pkgs");
+    let o = psps(&[
+        "precheck",
+        "--delta",
+        "0.1",
+        "--urdf",
+        s(&pkg),
+        "--package-path",
+        s(&pkgs),
+    ]);
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "exit {:?}\nstderr:\n{}",
+        o.status.code(),
+        stderr(&o)
+    );
+}
+
+#[test]
+fn urdf_on_the_2d_scene_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = user_urdf(dir.path(), "meshes/forearm.stl", true);
+    let o = psps(&["run", "--scene", "feeding-2d", "--urdf", s(&urdf)]);
+    assert_bad_input(&o, &["--urdf", "no robot"]);
+}
+
+#[test]
+fn eval_rolls_out_on_a_user_urdf() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = user_urdf(dir.path(), "meshes/forearm.stl", true);
+    let o = psps(&[
+        "eval",
+        "--scene",
+        "rice-serving",
+        "--urdf",
+        s(&urdf),
+        "--json",
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{err}");
+    assert!(err.contains("spoon_mount"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON summary");
+    assert_eq!(v["valid"], serde_json::Value::Bool(true), "{v}");
+    let total = v["total_mass_g"].as_f64().unwrap();
+    let parts: f64 = [
+        "target_mass_g",
+        "spoon_mass_g",
+        "source_mass_g",
+        "spilled_mass_g",
+    ]
+    .iter()
+    .map(|k| v[*k].as_f64().unwrap())
+    .sum();
+    assert!(total > 0.0 && parts <= total + 1e-6, "{v}");
+    assert!(v["target_mass_g"].as_f64().unwrap() > 0.0, "{v}");
+}

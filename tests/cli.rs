@@ -2,6 +2,7 @@
 //! (`autotests = false`), a small harness in `util.rs`, one module per topic.
 
 mod bridge;
+mod compare;
 mod util;
 
 mod bad_input;

@@ -1,20 +1,12 @@
 //! `psps eval`: one rollout's summary as JSON, with the masses adding up to
 //! the total and an .rrd written when asked.
 
-use crate::util::{psps, repo, tmp};
+use crate::util::{psps, reduced_scene, tmp};
 
 #[test]
 fn eval_prints_a_conserving_summary_and_writes_rrd() {
     let d = tmp();
-    let text = std::fs::read_to_string(repo().join("scenes/rice-serving.toml")).unwrap();
-    let text = text
-        .replace(
-            "\"../assets/",
-            &format!("\"{}/", repo().join("assets").display()),
-        )
-        .replace("count = 1500", "count = 1000");
-    let scene = d.path().join("rice-small.toml");
-    std::fs::write(&scene, text).unwrap();
+    let scene = reduced_scene(d.path(), 1000);
     let rrd = d.path().join("eval.rrd");
     let o = psps(
         d.path(),

@@ -2,25 +2,7 @@
 //! iterations): the search's history agrees with the scale oracle's
 //! verdicts, and the same seed gives the same summary.json.
 
-use std::path::Path;
-
-use crate::util::{psps, repo, tmp};
-
-/// The bundled scene with fewer grains, its paths made absolute.
-fn reduced_scene(dir: &Path, grains: usize) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(repo().join("scenes/rice-serving.toml")).unwrap();
-    let assets = repo().join("assets");
-    let text = text
-        .replace("\"../assets/", &format!("\"{}/", assets.display()))
-        .replace("count = 1500", &format!("count = {grains}"));
-    assert!(
-        text.contains(&format!("count = {grains}")),
-        "the scene's particle count line moved"
-    );
-    let p = dir.join("rice-small.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
+use crate::util::{psps, reduced_scene, tmp};
 
 /// Drops every key that measures wall time (the only fields that differ between identical runs).
 fn strip_wall(v: &mut serde_json::Value) {

@@ -3,11 +3,9 @@
 //! driven through piped stdin (typos asked again, failure times, early end
 //! of input stopping cleanly with what was recorded).
 
-use std::io::Write;
 use std::path::Path;
-use std::process::{Command, Stdio};
 
-use crate::util::{psps, tmp};
+use crate::util::{human_run, psps, tmp};
 
 fn summary(dir: &Path) -> serde_json::Value {
     let mut s: serde_json::Value =
@@ -16,24 +14,6 @@ fn summary(dir: &Path) -> serde_json::Value {
     m.remove("wall_time_s");
     m.remove("teacher");
     s
-}
-
-fn with_stdin(cwd: &Path, args: &[&str], input: &str) -> (i32, String, String) {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_psps"))
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    c.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
-    let o = c.wait_with_output().unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 #[test]
@@ -113,20 +93,18 @@ fn oracle_verdicts_are_recorded_and_replay_reproduces_the_run() {
 fn a_human_answers_through_stdin() {
     let d = tmp();
     let out = d.path().join("h");
-    let args = [
-        "run",
-        "--scene",
-        "feeding-2d",
-        "--teacher",
-        "human",
-        "--iterations",
-        "4",
-        "--out",
-        out.to_str().unwrap(),
-    ];
     // y; a typo then y; a failure with a time; then end of input before the 4th answer.
-    let (code, stdout, stderr) = with_stdin(d.path(), &args, "y\nmaybe\ny\nn 2.5\n");
-    assert_eq!(code, 0, "stdout: {stdout}\nstderr: {stderr}");
+    let (_, stderr) = human_run(
+        d.path(),
+        "feeding-2d",
+        &out,
+        &["--iterations", "4"],
+        "y
+maybe
+y
+n 2.5
+",
+    );
     let s = summary(&out);
     assert_eq!(s["successes"], serde_json::json!([true, true, false]));
     assert!(s["stopped"].is_string(), "end of input stops cleanly: {s}");
@@ -140,4 +118,114 @@ fn a_human_answers_through_stdin() {
         stderr.contains("delta"),
         "the prompt shows the delta: {stderr}"
     );
+}
+
+/// The 2D human run logs the world, the demo and each candidate to run.rrd
+/// (the default `--rerun file` for a human), and the file decodes.
+#[cfg(feature = "rerun")]
+#[test]
+fn a_human_on_feeding_2d_sees_each_candidate_in_the_recording() {
+    let d = tmp();
+    let out = d.path().join("h");
+    let (_, stderr) = human_run(
+        d.path(),
+        "feeding-2d",
+        &out,
+        &["--iterations", "2"],
+        "y
+n
+",
+    );
+    assert!(stderr.contains("drawn as `candidate`"), "{stderr}");
+    let e = crate::util::rrd_entities(&out.join("run.rrd"));
+    for want in [
+        "/world/bowls",
+        "/world/target",
+        "/demo",
+        "/candidate",
+        "/attempts/0",
+        "/attempts/1",
+    ] {
+        assert!(e.contains(want), "{want} missing from {e:?}");
+    }
+    // An oracle run on feeding-2d writes no recording unless asked.
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--iterations",
+            "1",
+            "--out",
+            "o",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(!d.path().join("o/run.rrd").exists());
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--iterations",
+            "1",
+            "--out",
+            "o",
+            "--rerun",
+            "mine.rrd",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(crate::util::rrd_entities(&d.path().join("mine.rrd")).contains("/attempts/0"));
+}
+
+/// `--rerun connect` with no viewer listening is bad input, at once; so are
+/// malformed `--rerun` values.
+#[test]
+fn rerun_connect_without_a_viewer_and_bad_rerun_values_exit_2() {
+    let d = tmp();
+    // a port nobody listens on: bind, read the port, close
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
+    let t = std::time::Instant::now();
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--teacher",
+            "human",
+            "--rerun",
+            &url,
+        ],
+    );
+    crate::util::assert_bad_input(&o, &["no rerun viewer", &port.to_string(), "rerun"]);
+    assert!(t.elapsed().as_secs() < 10, "no hang");
+    for (bad, needle) in [
+        ("viewer", "--rerun"),
+        ("connect=", "URL"),
+        ("connect=http://127.0.0.1:9876/nope", "/proxy"),
+    ] {
+        let o = psps(d.path(), &["run", "--scene", "feeding-2d", "--rerun", bad]);
+        crate::util::assert_bad_input(&o, &[needle]);
+    }
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--rerun",
+            "connect",
+            "--no-rerun",
+        ],
+    );
+    crate::util::assert_bad_input(&o, &["--no-rerun"]);
 }

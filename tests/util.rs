@@ -101,3 +101,80 @@ pub fn fd_roughness(cols: &[Vec<f64>]) -> f64 {
         })
         .sum()
 }
+
+/// The entity paths of a decoded `.rrd` file (it must decode to the end).
+#[cfg(feature = "rerun")]
+pub fn rrd_entities(path: &Path) -> std::collections::BTreeSet<String> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut out = std::collections::BTreeSet::new();
+    for msg in DecoderApp::decode_eager(file).unwrap() {
+        if let LogMsg::ArrowMsg(_, arrow_msg) = msg.unwrap() {
+            let c = Chunk::from_arrow_msg(&arrow_msg).unwrap();
+            out.insert(c.entity_path().to_string());
+        }
+    }
+    out
+}
+
+/// Runs `psps ARGS` in `cwd` with `input` on stdin: (exit code, stdout, stderr).
+pub fn with_stdin(cwd: &Path, args: &[&str], input: &str) -> (i32, String, String) {
+    use std::io::Write;
+    use std::process::Stdio;
+    let mut c = Command::new(env!("CARGO_BIN_EXE_psps"))
+        .args(args)
+        .current_dir(cwd)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    c.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    let o = c.wait_with_output().unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// The bundled scene with fewer grains, its paths made absolute.
+pub fn reduced_scene(dir: &Path, grains: usize) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo().join("scenes/rice-serving.toml")).unwrap();
+    let assets = repo().join("assets");
+    let text = text
+        .replace("\"../assets/", &format!("\"{}/", assets.display()))
+        .replace("count = 1500", &format!("count = {grains}"));
+    assert!(
+        text.contains(&format!("count = {grains}")),
+        "the scene's particle count line moved"
+    );
+    let p = dir.join("rice-small.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// `psps run --scene SCENE --teacher human --out OUT EXTRA...` in `cwd` with
+/// `answers` piped in; asserts exit 0 and returns (stdout, stderr).
+pub fn human_run(
+    cwd: &Path,
+    scene: &str,
+    out: &Path,
+    extra: &[&str],
+    answers: &str,
+) -> (String, String) {
+    let mut args = vec![
+        "run",
+        "--scene",
+        scene,
+        "--teacher",
+        "human",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (code, stdout, stderr) = with_stdin(cwd, &args, answers);
+    assert_eq!(code, 0, "stdout: {stdout}\nstderr: {stderr}");
+    (stdout, stderr)
+}

@@ -317,6 +317,46 @@ impl Presenter for CsvPresenter {
     }
 }
 
+/// A [`Presenter`] that plays each candidate through another teacher and
+/// throws its verdict away: e.g. the scale oracle with a rerun recording, so
+/// the person watches the candidate's rollout (robot, spoon, grains) in the
+/// viewer. The verdict, the reason and the measurements are NOT shown: the
+/// person's answer must be their own (compare it with the oracle's later with
+/// `psps compare`).
+pub struct RolloutPresenter<'a> {
+    inner: Box<dyn Teacher + 'a>,
+    /// Where the rollout can be seen, for the line under the summary.
+    shown_in: String,
+}
+
+impl<'a> RolloutPresenter<'a> {
+    /// Plays candidates through `inner`; `shown_in` says where the person can
+    /// watch (`the rerun viewer`, `out/run.rrd`).
+    pub fn new(inner: Box<dyn Teacher + 'a>, shown_in: impl Into<String>) -> Self {
+        Self {
+            inner,
+            shown_in: shown_in.into(),
+        }
+    }
+}
+
+impl Presenter for RolloutPresenter<'_> {
+    fn present(
+        &mut self,
+        query: &Query<'_>,
+        _summary: &CandidateSummary,
+    ) -> Result<Vec<String>, Box<dyn std::error::Error + Send + Sync>> {
+        let t = std::time::Instant::now();
+        self.inner.judge(query).map_err(|e| e.to_string())?;
+        Ok(vec![format!(
+            "simulated in {:.1} s: watch `attempt/{}...` in {}",
+            t.elapsed().as_secs_f64(),
+            query.iteration,
+            self.shown_in
+        )])
+    }
+}
+
 /// A parsed answer line.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Answer {
@@ -387,15 +427,15 @@ pub fn parse_answer(line: &str, t0: f64, tn: f64) -> Result<Answer, String> {
 
 /// A person judging each candidate: a summary to `output`, one answer line
 /// from `input` (see the module docs for the answers).
-pub struct HumanTeacher<R: BufRead, W: Write> {
+pub struct HumanTeacher<'p, R: BufRead, W: Write> {
     input: R,
     output: W,
-    presenter: Option<Box<dyn Presenter>>,
+    presenters: Vec<Box<dyn Presenter + 'p>>,
     unit: String,
     answered: usize,
 }
 
-impl HumanTeacher<std::io::StdinLock<'static>, std::io::Stderr> {
+impl HumanTeacher<'_, std::io::StdinLock<'static>, std::io::Stderr> {
     /// Reads answers from stdin and writes the summaries and prompts to
     /// stderr (stdout stays free for a run's machine-readable output).
     pub fn terminal() -> Self {
@@ -403,21 +443,28 @@ impl HumanTeacher<std::io::StdinLock<'static>, std::io::Stderr> {
     }
 }
 
-impl<R: BufRead, W: Write> HumanTeacher<R, W> {
+impl<'p, R: BufRead, W: Write> HumanTeacher<'p, R, W> {
     /// A human teacher reading answers from `input` and writing to `output`.
     pub fn new(input: R, output: W) -> Self {
         Self {
             input,
             output,
-            presenter: None,
+            presenters: Vec::new(),
             unit: String::new(),
             answered: 0,
         }
     }
 
-    /// Shows each candidate with `presenter` before asking.
-    pub fn with_presenter(mut self, presenter: impl Presenter + 'static) -> Self {
-        self.presenter = Some(Box::new(presenter));
+    /// Shows each candidate with `presenter` before asking (after the
+    /// presenters added before it).
+    pub fn with_presenter(mut self, presenter: impl Presenter + 'p) -> Self {
+        self.presenters.push(Box::new(presenter));
+        self
+    }
+
+    /// [`HumanTeacher::with_presenter`] for an already boxed presenter.
+    pub fn with_boxed_presenter(mut self, presenter: Box<dyn Presenter + 'p>) -> Self {
+        self.presenters.push(presenter);
         self
     }
 
@@ -452,11 +499,11 @@ impl<R: BufRead, W: Write> HumanTeacher<R, W> {
     }
 }
 
-impl<R: BufRead, W: Write> Teacher for HumanTeacher<R, W> {
+impl<R: BufRead, W: Write> Teacher for HumanTeacher<'_, R, W> {
     fn judge(&mut self, query: &Query<'_>) -> Result<Verdict, TeacherError> {
         let summary = CandidateSummary::of(query);
         let mut text = summary.to_text_with_unit(&self.unit);
-        if let Some(p) = self.presenter.as_mut() {
+        for p in self.presenters.iter_mut() {
             match p.present(query, &summary) {
                 Ok(lines) => {
                     for l in lines {

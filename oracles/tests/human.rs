@@ -23,11 +23,11 @@ fn shifted(d: &Trajectory, dx: f64, dy: f64) -> Trajectory {
     d.with_channels(vec![x, y]).unwrap()
 }
 
-fn teacher(input: &str) -> HumanTeacher<Cursor<Vec<u8>>, Vec<u8>> {
+fn teacher(input: &str) -> HumanTeacher<'static, Cursor<Vec<u8>>, Vec<u8>> {
     HumanTeacher::new(Cursor::new(input.as_bytes().to_vec()), Vec::new())
 }
 
-fn output(t: &HumanTeacher<Cursor<Vec<u8>>, Vec<u8>>) -> String {
+fn output(t: &HumanTeacher<'static, Cursor<Vec<u8>>, Vec<u8>>) -> String {
     String::from_utf8(t.output().clone()).unwrap()
 }
 

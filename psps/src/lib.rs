@@ -21,4 +21,4 @@ pub use search::{
 pub use smooth::{CubicSpline, SmoothError, Smoothed, SmootherKind};
 pub use teacher::{Query, Teacher, TeacherError, Verdict};
 pub use trajectory::{Trajectory, TrajectoryError, MIN_WAYPOINTS};
-pub use trials::{expected_improvement, RepeatedTrials};
+pub use trials::{expected_improvement, with_trials, RepeatedTrials};

@@ -160,6 +160,20 @@ impl<T: Teacher> Teacher for RepeatedTrials<T> {
     }
 }
 
+/// `inner` judged `k` times per candidate ([`RepeatedTrials`], seeds from
+/// `base_seed`) when `k > 1`, or `inner` itself when `k == 1` (no wrapper, so
+/// its name and verdicts are unchanged). `k == 0` is an error naming `k`.
+pub fn with_trials<'a, T: Teacher + 'a>(
+    inner: T,
+    k: usize,
+    base_seed: u64,
+) -> Result<Box<dyn Teacher + 'a>, ConfigError> {
+    Ok(match k {
+        1 => Box::new(inner),
+        _ => Box::new(RepeatedTrials::new(inner, k, base_seed)?),
+    })
+}
+
 /// The seed of trial `trial` at iteration `iteration`: SplitMix64 applied in
 /// turn to `base_seed`, then xor `iteration`, then xor `trial`. A stable
 /// promise: the same inputs give the same seed on every machine and version.

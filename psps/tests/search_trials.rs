@@ -317,3 +317,36 @@ fn temporal_feedback_raises_exactly_the_weights_in_the_window() {
     assert_eq!(fb.apply(&mut w4, &times, &[f64::NAN]), 0);
     assert_eq!(w4, base);
 }
+
+#[test]
+fn with_trials_wraps_only_when_asked_for_more_than_one() {
+    let d = demo();
+    let bern = || Bernoulli {
+        p: 0.5,
+        seeds: vec![],
+    };
+    // k = 1: the teacher itself (same name, same verdicts as unwrapped)
+    let mut one = psps::with_trials(bern(), 1, 7).unwrap();
+    assert_eq!(one.name(), "bernoulli");
+    let mut plain = bern();
+    for i in 0..5 {
+        assert_eq!(
+            one.judge(&query(&d, i)).unwrap(),
+            plain.judge(&query(&d, i)).unwrap()
+        );
+    }
+    // k = 3: the repeated-trials judge with the same base seed
+    let mut three = psps::with_trials(bern(), 3, 7).unwrap();
+    let mut rt = RepeatedTrials::new(bern(), 3, 7).unwrap();
+    assert_eq!(three.name(), rt.name());
+    for i in 0..5 {
+        assert_eq!(
+            three.judge(&query(&d, i)).unwrap(),
+            rt.judge(&query(&d, i)).unwrap()
+        );
+    }
+    assert_eq!(
+        psps::with_trials(bern(), 0, 7).err().unwrap().parameter,
+        "k"
+    );
+}

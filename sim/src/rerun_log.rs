@@ -11,8 +11,8 @@
 use rapier3d::na::Isometry3;
 use rapier3d::na::{Point3, Vector3};
 use rerun::{
-    Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Points3D, Quaternion,
-    RecordingStream, Scalars, TextLog, Transform3D,
+    Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Mesh3D, Points3D,
+    Quaternion, RecordingStream, Scalars, TextLog, Transform3D,
 };
 
 use crate::rice::config::SceneConfig;
@@ -36,7 +36,9 @@ fn rgb(c: [u8; 3]) -> Color {
 }
 
 /// Logs pieces (posed in the entity's frame) as static shapes at `path`
-/// (boxes) and `path/cylinders` (cylinders).
+/// (boxes), `path/cylinders`, `path/spheres`, `path/capsules` and
+/// `path/hulls` (the convex hulls of meshes, one `Mesh3D` of all of them, the
+/// vertices posed in the entity's frame).
 fn log_pieces(
     rec: &RecordingStream,
     path: &str,
@@ -52,6 +54,7 @@ fn log_pieces(
     let mut cq = Vec::new();
     let (mut sc, mut sr) = (Vec::new(), Vec::new());
     let (mut kc, mut kl, mut kr, mut kq) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut hv, mut ht): (Vec<[f32; 3]>, Vec<[u32; 3]>) = (Vec::new(), Vec::new());
     for p in pieces {
         match p {
             Piece::Box { pose, half } => {
@@ -86,7 +89,23 @@ fn log_pieces(
                 kr.push(*radius as f32);
                 kq.push(quat(pose));
             }
+            Piece::Hull { pose, hull } => {
+                let base = hv.len() as u32;
+                hv.extend(hull.points().iter().map(|v| {
+                    let w = pose * Point3::new(v[0], v[1], v[2]);
+                    [w.x as f32, w.y as f32, w.z as f32]
+                }));
+                ht.extend(hull.triangles().iter().map(|t| t.map(|i| i + base)));
+            }
         }
+    }
+    if !hv.is_empty() {
+        rec.log_static(
+            format!("{path}/hulls"),
+            &Mesh3D::new(hv)
+                .with_triangle_indices(ht)
+                .with_albedo_factor([color[0], color[1], color[2], 255]),
+        )?;
     }
     if !sc.is_empty() {
         rec.log_static(

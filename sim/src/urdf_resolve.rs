@@ -1,21 +1,31 @@
 //! Bring your own URDF (issue 8): resolve the mesh references of a user's URDF
 //! (`package://NAME/...`, `file://...`, absolute or relative paths) to files,
-//! check that each mesh loads with rapier3d-urdf's mesh loader (STL, Collada,
-//! OBJ), and either fail with an error naming the link and the file, or, with
+//! check that each mesh loads with the mesh loader rapier3d-urdf uses
+//! (`rapier3d_meshloader`: STL, Collada, OBJ) and, for collision meshes, that
+//! its convex hull (times the URDF scale) has a volume, as the rice scene
+//! simulates it ([`crate::rice::geometry::ConvexHull`]); and either fail with
+//! an error naming the link and the file, or, with
 //! [`ResolveOptions::primitive_fallback`], replace the mesh by a box of the
-//! link's size and say so.
+//! link's size and say so. [`ensure_spoon_mount`] then adds the bundled
+//! spoon mount to a URDF without one.
 //!
 //! The result is plain data: a `urdf_rs::Robot` whose mesh file names are
-//! absolute paths, ready for `rapier3d_urdf::UrdfRobot::from_robot` (with any
-//! `mesh_dir`: joining an absolute path replaces it).
+//! absolute paths, ready for `crate::robot::urdf::from_robot` or
+//! `rapier3d_urdf::UrdfRobot::from_robot` (with any `mesh_dir`: joining an
+//! absolute path replaces it).
 //!
 //! Why check here: rapier3d-urdf silently drops a mesh it cannot load (the
 //! link gets no collider), which in the rice scene would look like a spoon
-//! passing through the rice.
+//! passing through the rice; checking up front lets `--primitive-fallback`
+//! replace it.
 
 use std::path::{Path, PathBuf};
 
-use rapier3d_urdf::urdf_rs::{self, Collision, Geometry, Link, Pose, Robot, Vec3, Visual};
+use rapier3d_urdf::urdf_rs::{
+    self, Collision, Geometry, Joint, JointType, Link, LinkName, Pose, Robot, Vec3, Visual,
+};
+
+use crate::robot::{SPOON_BOWL, SPOON_MOUNT};
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 /// Edge (m) of the fallback box when a link has no usable inertia.
@@ -23,6 +33,21 @@ pub const DEFAULT_FALLBACK_EDGE: f64 = 0.05;
 /// Smallest and largest fallback box edge (m): clamps the box computed from
 /// the inertia (dummy links carry ~1e-9 kg m^2 inertias).
 pub const FALLBACK_EDGE_RANGE: (f64, f64) = (0.005, 2.0);
+
+/// The link the bundled `assets/pepper/pepper.urdf` holds the spoon mount on
+/// (Pepper's left wrist and palm).
+pub const MOUNT_PARENT: &str = "l_wrist";
+/// Name of the bundled fixed joint `l_wrist` -> [`SPOON_MOUNT`].
+pub const MOUNT_JOINT: &str = "SpoonMount";
+/// Name of the bundled fixed joint [`SPOON_MOUNT`] -> [`SPOON_BOWL`].
+pub const BOWL_JOINT: &str = "SpoonBowl";
+/// Origin of [`MOUNT_JOINT`] in `l_wrist` as in the bundled URDF: xyz (m),
+/// rpy (rad). The literals of the URDF file (-0.523599 is its 6-digit -pi/6).
+#[allow(clippy::approx_constant)]
+pub const MOUNT_ORIGIN: ([f64; 3], [f64; 3]) = ([0.08, 0.0, -0.02], [0.0, -0.349066, -0.523599]);
+/// Origin of [`BOWL_JOINT`] in `spoon_mount` as in the bundled URDF: xyz (m),
+/// rpy (rad) (the bowl centre; the rice-serving scene's `spoon.bowl_center`).
+pub const BOWL_ORIGIN: ([f64; 3], [f64; 3]) = ([0.15, 0.0, -0.03], [0.0, 0.0, 0.0]);
 
 /// How to resolve a URDF's meshes.
 #[derive(Debug, Clone, Default)]
@@ -102,10 +127,11 @@ pub enum ResolveError {
         /// Where it was looked for.
         path: PathBuf,
     },
-    /// The mesh file exists but the mesh loader made no shape of it.
+    /// The mesh file exists but the mesh loader made no shape of it, or (a
+    /// collision mesh) its convex hull has no volume.
     #[error(
         "{urdf}: link `{link}`: mesh `{uri}`: {path} could not be loaded as a mesh \
-         (STL, Collada .dae and OBJ are supported) (--primitive-fallback replaces it by a box)"
+         (STL, Collada .dae and OBJ are supported): {reason} (--primitive-fallback replaces it by a box)"
     )]
     BadMesh {
         /// URDF file.
@@ -116,6 +142,21 @@ pub enum ResolveError {
         uri: String,
         /// The file.
         path: PathBuf,
+        /// What the loader or the hull said.
+        reason: String,
+    },
+    /// No `spoon_mount` link to hold the spoon, and no `l_wrist` link to add
+    /// the bundled one to.
+    #[error(
+        "{urdf}: robot `{robot}` has no link `{SPOON_MOUNT}` (the frame the spoon is held in) and no \
+         link `{MOUNT_PARENT}` to add psps-bench's spoon mount to: add a `{SPOON_MOUNT}` link fixed \
+         to the hand, with a `{SPOON_BOWL}` child at the spoon bowl's centre (see assets/pepper/README.md)"
+    )]
+    NoSpoonMount {
+        /// URDF file.
+        urdf: String,
+        /// The robot's name.
+        robot: String,
     },
     /// A URI scheme other than `package://` or `file://`.
     #[error("{urdf}: link `{link}`: mesh `{uri}`: unsupported URI scheme (use package://, file:// or a path)")]
@@ -225,11 +266,16 @@ pub fn resolve_robot(
             geoms.push((GeometryRole::Visual, geometry, origin));
         }
         for (role, geometry, origin) in geoms {
-            let Geometry::Mesh { filename, .. } = geometry else {
+            let Geometry::Mesh { filename, scale } = geometry else {
                 continue;
             };
             let uri = filename.clone();
-            match locate_and_check(&uri, base_dir, urdf, &name, opts) {
+            // the hull (volume) matters only where the mesh is simulated
+            let hull_scale = match role {
+                GeometryRole::Collision => Some(scale.map(|s| s.0).unwrap_or([1.0; 3])),
+                GeometryRole::Visual => None,
+            };
+            match locate_and_check(&uri, base_dir, urdf, &name, opts, hull_scale) {
                 Ok(path) => {
                     *filename = path.display().to_string();
                     meshes.push(ResolvedMesh {
@@ -272,13 +318,109 @@ pub fn resolve_robot(
     })
 }
 
-/// The file a mesh reference points to, checked to exist and to load.
+/// Gives `robot` the spoon frames the rice-serving scene needs, as the
+/// bundled `assets/pepper/pepper.urdf` has them: without a `spoon_mount`
+/// link, adds the fixed joint [`MOUNT_JOINT`] (`l_wrist` -> `spoon_mount`,
+/// [`MOUNT_ORIGIN`]) and, without a `spoon_bowl` link, [`BOWL_JOINT`]
+/// (`spoon_mount` -> `spoon_bowl`, [`BOWL_ORIGIN`]), with massless links.
+/// Returns a note saying what was added (for stderr), `None` if the robot
+/// had both frames. `urdf` names the file in the note and the error
+/// ([`ResolveError::NoSpoonMount`]: no `spoon_mount` and no `l_wrist`).
+/// A joint name already taken gets a `_psps` suffix.
+pub fn ensure_spoon_mount(robot: &mut Robot, urdf: &str) -> Result<Option<String>, ResolveError> {
+    let has_link = |r: &Robot, n: &str| r.links.iter().any(|l| l.name == n);
+    let has_mount = has_link(robot, SPOON_MOUNT);
+    let has_bowl = has_link(robot, SPOON_BOWL);
+    if has_mount && has_bowl {
+        return Ok(None);
+    }
+    if !has_mount && !has_link(robot, MOUNT_PARENT) {
+        return Err(ResolveError::NoSpoonMount {
+            urdf: urdf.into(),
+            robot: robot.name.clone(),
+        });
+    }
+    let free_name = |r: &Robot, base: &str| {
+        let mut name = base.to_string();
+        while r.joints.iter().any(|j| j.name == name) {
+            name.push_str("_psps");
+        }
+        name
+    };
+    let fixed = |name: String, parent: &str, child: &str, origin: ([f64; 3], [f64; 3])| Joint {
+        name,
+        joint_type: JointType::Fixed,
+        origin: Pose {
+            xyz: Vec3(origin.0),
+            rpy: Vec3(origin.1),
+        },
+        parent: LinkName {
+            link: parent.into(),
+        },
+        child: LinkName { link: child.into() },
+        axis: Default::default(),
+        limit: Default::default(),
+        calibration: None,
+        dynamics: None,
+        mimic: None,
+        safety_controller: None,
+    };
+    let frame = |name: &str| Link {
+        name: name.into(),
+        inertial: Default::default(),
+        visual: Vec::new(),
+        collision: Vec::new(),
+    };
+    let fmt = |o: ([f64; 3], [f64; 3])| {
+        format!(
+            "xyz=\"{} {} {}\" rpy=\"{} {} {}\"",
+            o.0[0], o.0[1], o.0[2], o.1[0], o.1[1], o.1[2]
+        )
+    };
+    let mut added = Vec::new();
+    if !has_mount {
+        let name = free_name(robot, MOUNT_JOINT);
+        added.push(format!(
+            "joint `{name}` {MOUNT_PARENT} -> {SPOON_MOUNT} {}",
+            fmt(MOUNT_ORIGIN)
+        ));
+        robot
+            .joints
+            .push(fixed(name, MOUNT_PARENT, SPOON_MOUNT, MOUNT_ORIGIN));
+        robot.links.push(frame(SPOON_MOUNT));
+    }
+    if !has_bowl {
+        let name = free_name(robot, BOWL_JOINT);
+        added.push(format!(
+            "joint `{name}` {SPOON_MOUNT} -> {SPOON_BOWL} {}",
+            fmt(BOWL_ORIGIN)
+        ));
+        robot
+            .joints
+            .push(fixed(name, SPOON_MOUNT, SPOON_BOWL, BOWL_ORIGIN));
+        robot.links.push(frame(SPOON_BOWL));
+    }
+    let missing = match (has_mount, has_bowl) {
+        (false, false) => format!("links `{SPOON_MOUNT}` and `{SPOON_BOWL}`"),
+        (false, true) => format!("link `{SPOON_MOUNT}`"),
+        _ => format!("link `{SPOON_BOWL}`"),
+    };
+    Ok(Some(format!(
+        "note: {urdf} has no {missing}; added the spoon mount of the bundled \
+         assets/pepper/pepper.urdf: {}",
+        added.join(", ")
+    )))
+}
+
+/// The file a mesh reference points to, checked to exist and to load; with
+/// `hull_scale`, also that its convex hull at that scale has a volume.
 fn locate_and_check(
     uri: &str,
     base_dir: &Path,
     urdf: &str,
     link: &str,
     opts: &ResolveOptions,
+    hull_scale: Option<[f64; 3]>,
 ) -> Result<PathBuf, ResolveError> {
     let path = locate(uri, base_dir, urdf, link, opts)?;
     if !path.is_file() {
@@ -289,13 +431,20 @@ fn locate_and_check(
             path,
         });
     }
+    let bad = |path: PathBuf, reason: String| ResolveError::BadMesh {
+        urdf: urdf.into(),
+        link: link.into(),
+        uri: uri.into(),
+        path,
+        reason,
+    };
     if !mesh_loads(&path) {
-        return Err(ResolveError::BadMesh {
-            urdf: urdf.into(),
-            link: link.into(),
-            uri: uri.into(),
-            path,
-        });
+        return Err(bad(path, "the loader made no shape of it".into()));
+    }
+    if let Some(scale) = hull_scale {
+        if let Err(reason) = crate::rice::geometry::ConvexHull::from_mesh_file(&path, scale) {
+            return Err(bad(path, reason));
+        }
     }
     Ok(path)
 }
@@ -405,6 +554,42 @@ fn fallback_box(link: &Link) -> ([f64; 3], Option<Pose>) {
         [edge(sq[0]), edge(sq[1]), edge(sq[2])],
         Some(link.inertial.origin.clone()),
     )
+}
+
+/// A binary STL of the axis-aligned box with corners `lo`, `hi` (m; 12
+/// triangles, outward normals): a stand-in mesh for a link, and what the
+/// tests feed the mesh loader.
+pub fn box_stl(lo: [f32; 3], hi: [f32; 3]) -> Vec<u8> {
+    let c = |i: usize| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    // faces as quads of corner indices, counter-clockwise seen from outside
+    let quads = [
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+    ];
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&12u32.to_le_bytes());
+    for q in quads {
+        for tri in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            b.extend_from_slice(&[0u8; 12]);
+            for v in tri {
+                for x in c(v) {
+                    b.extend_from_slice(&x.to_le_bytes());
+                }
+            }
+            b.extend_from_slice(&[0u8; 2]);
+        }
+    }
+    b
 }
 
 #[cfg(test)]

@@ -162,23 +162,23 @@ pub struct ExportArgs {
 /// meshes resolved, for `psps_sim::robot::urdf::from_robot`.
 #[derive(Debug, Clone, Default, Args)]
 pub struct UrdfArgs {
-    /// Use this URDF instead of the bundled Pepper (primitive shapes). Meshes
-    /// (STL, Collada .dae, OBJ) may be given as `package://NAME/...`, `file://...`,
-    /// or paths relative to the URDF's folder.
+    /// Use this URDF instead of the scene's (the bundled Pepper, primitive
+    /// shapes). Meshes (STL, Collada .dae, OBJ) may be given as
+    /// `package://NAME/...`, `file://...`, or paths relative to the URDF's
+    /// folder; collision meshes are simulated as their convex hulls. Without a
+    /// `spoon_mount` link, the bundled spoon mount is added on `l_wrist`.
     #[arg(long, value_name = "FILE")]
     pub urdf: Option<PathBuf>,
     /// Where `package://NAME/...` is looked up (DIR/NAME/..., or DIR itself if
     /// it is called NAME); repeatable, searched before `ROS_PACKAGE_PATH`.
-    #[arg(long = "package-path", value_name = "DIR")]
+    #[arg(long = "package-path", value_name = "DIR", requires = "urdf")]
     pub package_path: Vec<PathBuf>,
     /// Replace a missing or unloadable mesh by a box of the link's size (from
     /// its inertia) with a warning, instead of failing.
-    #[arg(long)]
+    #[arg(long, requires = "urdf")]
     pub primitive_fallback: bool,
 }
 
-// Unused until a command (run, judge, precheck) flattens `UrdfArgs`.
-#[allow(dead_code)]
 impl UrdfArgs {
     /// The resolved URDF if `--urdf` was given (warnings already printed on
     /// stderr); a missing mesh or package is a [`BadInput`] naming the link and file.
@@ -196,6 +196,39 @@ impl UrdfArgs {
             eprintln!("psps: {w}");
         }
         Ok(Some(resolved))
+    }
+
+    /// The robot model of `--urdf` (`None` without it: the scene's URDF is
+    /// used): meshes resolved ([`Self::resolve`]), the bundled spoon mount
+    /// added on `l_wrist` if the URDF has no `spoon_mount` (a note on
+    /// stderr), converted to the plain model. Every error is a [`BadInput`]
+    /// naming the URDF file and the link or joint.
+    pub fn robot_model(&self) -> anyhow::Result<Option<psps_sim::robot::RobotModel>> {
+        let Some(mut resolved) = self.resolve()? else {
+            return Ok(None);
+        };
+        let name = self
+            .urdf
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        if let Some(note) = psps_sim::urdf_resolve::ensure_spoon_mount(&mut resolved.robot, &name)
+            .map_err(|e| bad(e.to_string()))?
+        {
+            eprintln!("psps: {note}");
+        }
+        let model =
+            psps_sim::robot::urdf::from_robot(&resolved.robot, &name, Some(&resolved.base_dir))
+                .map_err(|e| bad(e.to_string()))?;
+        Ok(Some(model))
+    }
+
+    /// For a command's header: `URDF <file>` with `--urdf`, else `the scene's URDF`.
+    pub fn describe(&self) -> String {
+        match &self.urdf {
+            Some(p) => format!("URDF {}", p.display()),
+            None => "the scene's URDF".into(),
+        }
     }
 }
 

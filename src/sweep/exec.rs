@@ -119,14 +119,9 @@ impl Executor for BenchExecutor {
                 let demo = feeding2d::generate_demo(&scene, spec.seed);
                 let mut schedule = schedule_for(spec, delta0, &demo, &cfg)?;
                 let oracle = GeometricOracle::new(scene.world.clone());
-                let outcome = if spec.trials > 1 {
-                    let mut t = psps::RepeatedTrials::new(oracle, spec.trials, spec.seed)
-                        .map_err(|e| e.to_string())?;
-                    search(&demo, &cfg, schedule.as_mut(), &mut t)?
-                } else {
-                    let mut t = oracle;
-                    search(&demo, &cfg, schedule.as_mut(), &mut t)?
-                };
+                let mut t =
+                    psps::with_trials(oracle, spec.trials, spec.seed).map_err(|e| e.to_string())?;
+                let outcome = search(&demo, &cfg, schedule.as_mut(), t.as_mut())?;
                 Ok(outcome_row(&outcome, None))
             }
             Scene::RiceServing { .. } => crate::run_rice::sweep_run(&loc, spec, &cfg, delta0),

@@ -112,6 +112,7 @@ fn from_piece(p: &Piece) -> (Isometry3<f64>, SharedShape, f64, f64) {
             radius + half_length,
             2.0 * radius,
         ),
+        Piece::Hull { pose, hull } => (*pose, hull.shape(), hull.radius(), hull.thickness()),
     }
 }
 
@@ -125,26 +126,36 @@ fn body_piece(p: &Piece) -> BodyPiece {
     }
 }
 
-/// The robot's bodies (links with collision shapes, then the spoon) and the
-/// number of mesh shapes skipped. `None` if the model has no `spoon_mount`.
-pub(crate) fn robot_bodies(model: &RobotModel, geom: &SceneGeometry) -> Option<(Vec<Body>, usize)> {
-    let mount = model.link_index(SPOON_MOUNT)?;
+/// The robot's bodies (links with collision shapes, then the spoon; mesh
+/// shapes as their convex hulls). `Ok(None)` if the model has no
+/// `spoon_mount`; the error (a mesh that does not load) names the URDF, the
+/// link and the mesh file.
+pub(crate) fn robot_bodies(
+    model: &RobotModel,
+    geom: &SceneGeometry,
+) -> Result<Option<Vec<Body>>, String> {
+    let Some(mount) = model.link_index(SPOON_MOUNT) else {
+        return Ok(None);
+    };
     let mut bodies = Vec::new();
-    let mut skipped = 0;
     let mut own = vec![None; model.links().len()];
     for (i, l) in model.links().iter().enumerate() {
         let pieces: Vec<BodyPiece> = l
             .collisions
             .iter()
-            .filter_map(|s| {
-                let p = Piece::from_robot_shape(&s.kind, &s.origin);
-                if p.is_none() {
-                    skipped += 1;
-                }
-                p
+            .enumerate()
+            .map(|(k, s)| {
+                Piece::from_robot_shape(&s.kind, &s.origin)
+                    .map(|p| body_piece(&p))
+                    .map_err(|e| {
+                        format!(
+                            "{}: link `{}` collision #{k}: {e}",
+                            model.source_name(),
+                            l.name
+                        )
+                    })
             })
-            .map(|p| body_piece(&p))
-            .collect();
+            .collect::<Result<_, String>>()?;
         if !pieces.is_empty() && i != mount {
             own[i] = Some(bodies.len());
             bodies.push(Body {
@@ -185,7 +196,7 @@ pub(crate) fn robot_bodies(model: &RobotModel, geom: &SceneGeometry) -> Option<(
             .map(|p| p.local.translation.vector.norm() + p.radius)
             .fold(0.0, f64::max);
     }
-    Some((bodies, skipped))
+    Ok(Some(bodies))
 }
 
 /// The static pieces of the scene in the world frame.

@@ -63,6 +63,8 @@
 //! apart is reported as that).
 
 mod bodies;
+#[cfg(test)]
+mod mesh_tests;
 mod spline;
 
 use std::collections::BTreeMap;
@@ -233,6 +235,12 @@ pub enum PrecheckError {
         file: String,
         /// The missing frame.
         frame: String,
+    },
+    /// A mesh collision shape could not be made into a convex hull.
+    #[error("{message}")]
+    Mesh {
+        /// Names the URDF, the link and the mesh file.
+        message: String,
     },
     /// A limit is out of range.
     #[error("pre-check limit `{field}`: {message}")]
@@ -480,7 +488,8 @@ pub struct FindMaxReport {
 /// Robot model, scene geometry and demonstration of a rice-serving scene
 /// file, loaded for the pre-check.
 pub struct PrecheckScene {
-    /// The robot (the scene's URDF).
+    /// The robot (the scene's URDF, or the model given to
+    /// [`PrecheckScene::load_with_robot`]).
     pub robot: RobotModel,
     /// The static geometry and the spoon.
     pub geometry: SceneGeometry,
@@ -494,12 +503,24 @@ impl PrecheckScene {
     /// Loads a rice-serving scene file, its URDF and its demo (paths relative
     /// to the scene file's folder).
     pub fn load(scene_file: &Path) -> Result<Self, PrecheckError> {
+        Self::load_with_robot(scene_file, None)
+    }
+
+    /// [`Self::load`] with a given robot model instead of the scene's `urdf`
+    /// field (`None`: the scene's URDF), e.g. a user's URDF (`--urdf`).
+    pub fn load_with_robot(
+        scene_file: &Path,
+        robot: Option<RobotModel>,
+    ) -> Result<Self, PrecheckError> {
         let cfg = SceneConfig::from_file(scene_file)?;
         let base = scene_file
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default();
-        let robot = RobotModel::from_urdf_file(base.join(&cfg.urdf))?;
+        let robot = match robot {
+            Some(r) => r,
+            None => RobotModel::from_urdf_file(base.join(&cfg.urdf))?,
+        };
         let demo =
             Trajectory::read(&base.join(&cfg.demo)).map_err(|source| PrecheckError::Demo {
                 scene: scene_file.to_path_buf(),
@@ -576,7 +597,8 @@ impl Prechecker {
         let bowl_link = model
             .link_index(SPOON_BOWL)
             .ok_or_else(|| no_frame(SPOON_BOWL))?;
-        let (bodies, _skipped) = bodies::robot_bodies(model, geometry)
+        let bodies = bodies::robot_bodies(model, geometry)
+            .map_err(|message| PrecheckError::Mesh { message })?
             .ok_or_else(|| no_frame(psps_sim::robot::SPOON_MOUNT))?;
         let env = bodies::env_pieces(geometry);
         let thinnest = bodies

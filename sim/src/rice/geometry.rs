@@ -4,8 +4,11 @@
 //! to classify grains and to draw the scene.
 
 use std::f64::consts::PI;
+use std::path::Path;
+use std::sync::Arc;
 
 use rapier3d::na::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rapier3d::parry::shape::SharedShape;
 use serde::Serialize;
 
 use super::config::{BowlConfig, SceneConfig, SpoonConfig};
@@ -46,18 +49,205 @@ pub enum Piece {
         /// Half length of the core segment, caps excluded (m).
         half_length: f64,
     },
+    /// A convex polyhedron: the convex hull of a robot link's mesh (see
+    /// [`ConvexHull`] for why a hull and not the triangle mesh).
+    Hull {
+        /// Pose of the hull's frame (the frame its points are given in).
+        pose: Isometry3<f64>,
+        /// The hull.
+        hull: ConvexHull,
+    },
+}
+
+/// A convex polyhedron given by its vertices and outward triangles, in its
+/// own frame (m); built from points or from a mesh file
+/// ([`ConvexHull::from_mesh_file`]), always closed and with a volume (the
+/// constructors refuse flat or degenerate input).
+///
+/// Robot meshes are simulated as their convex hull, not as triangle meshes:
+/// a triangle mesh is a hollow surface, so a grain that gets inside it (one
+/// fast step, or a grain spawned next to a link) is not pushed out and stays
+/// trapped; a solid convex shape always pushes a grain out. The price is
+/// that concave details (the gap between fingers) are filled in.
+#[derive(Clone)]
+pub struct ConvexHull {
+    points: Arc<Vec<[f64; 3]>>,
+    triangles: Arc<Vec<[u32; 3]>>,
+    shape: SharedShape,
+}
+
+impl std::fmt::Debug for ConvexHull {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ConvexHull")
+            .field("points", &self.points.len())
+            .field("triangles", &self.triangles.len())
+            .finish()
+    }
+}
+
+impl ConvexHull {
+    /// The convex hull of `points` (m, any order, duplicates allowed);
+    /// `what` names the input in the error (e.g. the mesh file). Errors on
+    /// non-finite points, fewer than 4 points or points that span no volume.
+    pub fn from_points(points: &[[f64; 3]], what: &str) -> Result<Self, String> {
+        if let Some(p) = points.iter().find(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(format!("{what}: vertex {p:?} is not finite"));
+        }
+        if points.len() < 4 {
+            return Err(format!(
+                "{what}: {} vertices, a convex hull needs at least 4",
+                points.len()
+            ));
+        }
+        let pts: Vec<rapier3d::math::Vector> = points
+            .iter()
+            .map(|p| rapier3d::math::Vector::new(p[0] as f32, p[1] as f32, p[2] as f32))
+            .collect();
+        let (verts, tris) = rapier3d::parry::transformation::try_convex_hull(&pts)
+            .map_err(|e| format!("{what}: no convex hull of its vertices ({e})"))?;
+        let flat = || {
+            format!("{what}: the vertices are flat or degenerate (the convex hull has no volume)")
+        };
+        if verts.len() < 4 || tris.len() < 4 {
+            return Err(flat());
+        }
+        let shape = SharedShape::convex_mesh(verts.clone(), &tris).ok_or_else(flat)?;
+        let hull = ConvexHull {
+            points: Arc::new(
+                verts
+                    .iter()
+                    .map(|v| [v.x as f64, v.y as f64, v.z as f64])
+                    .collect(),
+            ),
+            triangles: Arc::new(tris),
+            shape,
+        };
+        if hull.volume() <= 0.0 {
+            return Err(flat());
+        }
+        Ok(hull)
+    }
+
+    /// The convex hull of every vertex of a mesh file (STL, Collada `.dae`,
+    /// OBJ; read by `rapier3d_meshloader`'s loader; every sub-mesh of the
+    /// file, as stored, goes into one hull), each vertex multiplied by
+    /// `scale` per axis (the URDF `<mesh scale>`). The error names the file.
+    pub fn from_mesh_file(path: &Path, scale: [f64; 3]) -> Result<Self, String> {
+        let what = format!("mesh {}", path.display());
+        let scene = rapier3d_meshloader::mesh_loader::Loader::default()
+            .load(path)
+            .map_err(|e| format!("{what}: cannot load: {e}"))?;
+        let points: Vec<[f64; 3]> = scene
+            .meshes
+            .iter()
+            .flat_map(|m| m.vertices.iter())
+            .map(|v| {
+                [
+                    v[0] as f64 * scale[0],
+                    v[1] as f64 * scale[1],
+                    v[2] as f64 * scale[2],
+                ]
+            })
+            .collect();
+        if points.is_empty() {
+            return Err(format!(
+                "{what}: no vertices (unsupported or empty mesh file)"
+            ));
+        }
+        Self::from_points(&points, &what)
+    }
+
+    /// The hull's vertices (m, hull frame).
+    pub fn points(&self) -> &[[f64; 3]] {
+        &self.points
+    }
+
+    /// The hull's triangles (indices into [`Self::points`]), counter-clockwise
+    /// seen from outside.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// The parry shape (f32 convex polyhedron, hull frame), for colliders and
+    /// distance queries.
+    pub fn shape(&self) -> SharedShape {
+        self.shape.clone()
+    }
+
+    /// Smallest and largest corner of the axis-aligned box of the vertices
+    /// (m, hull frame).
+    pub fn aabb(&self) -> ([f64; 3], [f64; 3]) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in self.points.iter() {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Largest distance of a vertex from the frame origin (m): the radius of
+    /// a sphere about the origin that holds the hull.
+    pub fn radius(&self) -> f64 {
+        self.points
+            .iter()
+            .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+            .fold(0.0, f64::max)
+    }
+
+    /// The hull's thickness (m): its least width over the directions of its
+    /// face normals and the three axes. For a box this is its smallest edge.
+    pub fn thickness(&self) -> f64 {
+        let width = |n: Vector3<f64>| {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for p in self.points.iter() {
+                let d = n.x * p[0] + n.y * p[1] + n.z * p[2];
+                lo = lo.min(d);
+                hi = hi.max(d);
+            }
+            hi - lo
+        };
+        let mut best = [Vector3::x(), Vector3::y(), Vector3::z()]
+            .into_iter()
+            .map(width)
+            .fold(f64::INFINITY, f64::min);
+        for t in self.triangles.iter() {
+            let [a, b, c] = t.map(|i| Vector3::from(self.points[i as usize]));
+            let n = (b - a).cross(&(c - a));
+            let len = n.norm();
+            if len > 1e-15 {
+                best = best.min(width(n / len));
+            }
+        }
+        best
+    }
+
+    /// Volume (m³), from the outward triangles.
+    pub fn volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| Vector3::from(self.points[i as usize]));
+                a.dot(&b.cross(&c)) / 6.0
+            })
+            .sum()
+    }
 }
 
 impl Piece {
     /// The piece of a robot link's collision shape (plain data from the URDF),
-    /// posed in the link frame; `None` for meshes (not simulated).
+    /// posed in the link frame. A mesh becomes the [`Piece::Hull`] of its
+    /// vertices times the URDF scale ([`ConvexHull::from_mesh_file`]); the
+    /// error (a mesh that does not load or spans no volume) names the file.
     pub fn from_robot_shape(
         kind: &crate::robot::ShapeKind,
         origin: &Isometry3<f64>,
-    ) -> Option<Piece> {
+    ) -> Result<Piece, String> {
         use crate::robot::ShapeKind;
         let pose = *origin;
-        Some(match kind {
+        Ok(match kind {
             ShapeKind::Box { half_extents } => Piece::Box {
                 pose,
                 half: [half_extents.x, half_extents.y, half_extents.z],
@@ -82,7 +272,10 @@ impl Piece {
                 pose,
                 radius: *radius,
             },
-            ShapeKind::Mesh { .. } => return None,
+            ShapeKind::Mesh { path, scale } => Piece::Hull {
+                pose,
+                hull: ConvexHull::from_mesh_file(path, [scale.x, scale.y, scale.z])?,
+            },
         })
     }
 

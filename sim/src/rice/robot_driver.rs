@@ -26,9 +26,6 @@ pub(crate) struct RobotBinding {
     /// For each link: the index in `link_parts` of its nearest ancestor (itself
     /// included) that has collision shapes.
     owner: Vec<Option<usize>>,
-    /// Mesh collision shapes skipped (not simulated).
-    #[allow(dead_code)]
-    pub skipped_meshes: usize,
 }
 
 impl RobotBinding {
@@ -49,23 +46,26 @@ impl RobotBinding {
             )
         })?;
         let mut link_parts = Vec::new();
-        let mut skipped = 0;
         let mut own_part = vec![None; model.links().len()];
         for (i, l) in model.links().iter().enumerate() {
             if i == mount {
                 continue; // the spoon is ours
             }
+            // meshes become convex hulls; one that does not load is an error
             let pieces: Vec<Piece> = l
                 .collisions
                 .iter()
-                .filter_map(|s| {
-                    let p = Piece::from_robot_shape(&s.kind, &s.origin);
-                    if p.is_none() {
-                        skipped += 1;
-                    }
-                    p
+                .enumerate()
+                .map(|(k, s)| {
+                    Piece::from_robot_shape(&s.kind, &s.origin).map_err(|e| {
+                        format!(
+                            "{}: link `{}` collision #{k}: {e}",
+                            model.source_name(),
+                            l.name
+                        )
+                    })
                 })
-                .collect();
+                .collect::<Result<_, String>>()?;
             if !pieces.is_empty() {
                 own_part[i] = Some(link_parts.len());
                 link_parts.push((i, pieces));
@@ -96,12 +96,10 @@ impl RobotBinding {
             mount,
             link_parts,
             owner,
-            skipped_meshes: skipped,
         })
     }
 
     /// The robot model.
-    #[allow(dead_code)]
     pub fn model(&self) -> &RobotModel {
         &self.model
     }

@@ -107,15 +107,36 @@ impl RiceScene {
     /// Builds a scene from a validated configuration; `file` is where it came
     /// from (relative paths resolve against its folder).
     pub fn from_config(cfg: SceneConfig, file: &Path) -> Result<Self, SceneError> {
+        Self::from_config_with_robot(cfg, file, None)
+    }
+
+    /// [`Self::from_config`] with a given robot model instead of the scene's
+    /// `urdf` field (`None`: the scene's URDF, read from its file), e.g. a
+    /// user's URDF with its meshes resolved (`--urdf`). The model needs a
+    /// `spoon_mount` link; its mesh collision shapes become convex hulls.
+    pub fn from_config_with_robot(
+        cfg: SceneConfig,
+        file: &Path,
+        robot: Option<crate::robot::RobotModel>,
+    ) -> Result<Self, SceneError> {
         cfg.validate(file)?;
         let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
         let robot =
-            super::robot_driver::RobotBinding::load(&base.join(&cfg.urdf)).map_err(|message| {
-                SceneError::Robot {
-                    file: file.to_path_buf(),
-                    message,
-                }
-            })?;
+            match robot {
+                // the message names the model's URDF, not the scene's `urdf` field
+                Some(model) => super::robot_driver::RobotBinding::new(model).map_err(|message| {
+                    SceneError::Parse {
+                        file: file.to_path_buf(),
+                        message: format!("the given robot model: {message}"),
+                    }
+                }),
+                None => super::robot_driver::RobotBinding::load(&base.join(&cfg.urdf)).map_err(
+                    |message| SceneError::Robot {
+                        file: file.to_path_buf(),
+                        message,
+                    },
+                ),
+            }?;
         if let Some(b) = robot.bowl_offset() {
             let c = cfg.spoon.bowl_center;
             let d = ((b[0] - c[0]).powi(2) + (b[1] - c[1]).powi(2) + (b[2] - c[2]).powi(2)).sqrt();
@@ -125,7 +146,7 @@ impl RiceScene {
                     field: "spoon.bowl_center".into(),
                     message: format!(
                         "{c:?} m, but the URDF {} puts `spoon_bowl` at {b:?} m in `spoon_mount`: make them agree",
-                        cfg.urdf.display()
+                        robot.model().source_name()
                     ),
                 });
             }
@@ -188,6 +209,12 @@ impl RiceScene {
     /// Whether the scene has a robot model.
     pub fn has_robot(&self) -> bool {
         self.inner.robot.is_some()
+    }
+
+    /// The robot model the rollouts use (the scene's URDF, or the model given
+    /// to [`Self::from_config_with_robot`]); `None` for a spoon-only scene.
+    pub fn robot_model(&self) -> Option<&crate::robot::RobotModel> {
+        self.inner.robot.as_ref().map(|r| r.model())
     }
 
     /// Mass of one grain (g).
@@ -385,5 +412,8 @@ pub(crate) fn piece_collider(p: &Piece, frame: &Isometry3<f64>) -> ColliderBuild
             half_length,
         } => ColliderBuilder::capsule_z(*half_length as f32, *radius as f32)
             .position(convert::pose(&(frame * pose))),
+        Piece::Hull { pose, hull } => {
+            ColliderBuilder::new(hull.shape()).position(convert::pose(&(frame * pose)))
+        }
     }
 }

@@ -1,0 +1,184 @@
+//! `psps compare`: a human's verdicts against another file (known kappa) and
+//! against the scale oracle re-judging the rice-serving candidates the
+//! person watched; bad input exits 2.
+
+use std::path::Path;
+
+use crate::util::{assert_bad_input, human_run, psps, reduced_scene, tmp, write};
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn two_verdict_files_give_the_known_confusion_and_kappa() {
+    let d = tmp();
+    let out = d.path().join("h");
+    human_run(
+        d.path(),
+        "feeding-2d",
+        &out,
+        &["--rerun", "off"],
+        "y
+y
+n
+y
+n
+n
+",
+    );
+    let a = lines(&out.join("verdicts.jsonl"));
+    let human: Vec<bool> = a.iter().map(|v| v["success"].as_bool().unwrap()).collect();
+    assert_eq!(human, [true, true, false, true, false, false]);
+    // B: the same candidates, verdicts 0 and 2 flipped, another teacher.
+    let b: Vec<String> = a
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let mut v = v.clone();
+            if i == 0 || i == 2 {
+                v["success"] = serde_json::json!(!human[i]);
+            }
+            v["teacher"] = serde_json::json!("other");
+            v.as_object_mut().unwrap().remove("candidate");
+            v.to_string()
+        })
+        .collect();
+    let bp = write(d.path(), "b.jsonl", &(b.join("\n") + "\n"));
+    let o = psps(
+        d.path(),
+        &[
+            "compare",
+            "--verdicts",
+            out.join("verdicts.jsonl").to_str().unwrap(),
+            "--against",
+            bp.to_str().unwrap(),
+            "--json",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let r: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    // rows = the human: TT 2 (1, 3), TF 1 (0), FT 1 (2), FF 2 (4, 5)
+    assert_eq!(r["pairs"], 6);
+    let c = &r["confusion"];
+    let cells: Vec<i64> = ["tp", "fn", "fp", "tn"]
+        .iter()
+        .filter_map(|k| c.get(*k).and_then(|x| x.as_i64()))
+        .collect();
+    assert_eq!(cells.len(), 4, "confusion cells in {c}");
+    assert_eq!(cells, [2, 1, 1, 2], "{c}");
+    // p_o = 4/6, p_e = 1/2: kappa = 1/3
+    assert!((r["agreement"].as_f64().unwrap() - 4.0 / 6.0).abs() < 1e-12);
+    assert!(
+        (r["kappa"].as_f64().unwrap() - 1.0 / 3.0).abs() < 1e-12,
+        "{r}"
+    );
+    assert_eq!(r["disagreements"].as_array().unwrap().len(), 2);
+    assert!(out.join("compare/compare.json").is_file());
+}
+
+#[test]
+fn compare_bad_input_exits_2_naming_the_file_and_line() {
+    let d = tmp();
+    let o = psps(d.path(), &["compare", "--verdicts", "nope.jsonl"]);
+    assert_bad_input(&o, &["nope.jsonl"]);
+    let p = write(d.path(), "bad.jsonl", "{\"scene\": \"feeding-2d\"\n");
+    let o = psps(d.path(), &["compare", "--verdicts", p.to_str().unwrap()]);
+    assert_bad_input(&o, &["bad.jsonl", "line 1"]);
+    let p = write(d.path(), "empty.jsonl", "\n");
+    let o = psps(d.path(), &["compare", "--verdicts", p.to_str().unwrap()]);
+    assert_bad_input(&o, &["empty.jsonl", "no verdicts"]);
+}
+
+/// A person judges two rice-serving candidates, watching each rollout in
+/// run.rrd and never told the oracle's mass or verdict; `psps compare` then
+/// re-judges the same candidates with the scale oracle, which measures the
+/// same grams the person watched (same pile, same seed).
+#[cfg(feature = "rerun")]
+#[test]
+fn a_human_on_rice_serving_is_compared_with_the_scale_oracle() {
+    let d = tmp();
+    let scene = reduced_scene(d.path(), 1000);
+    let out = d.path().join("h");
+    let (stdout, stderr) = human_run(
+        d.path(),
+        scene.to_str().unwrap(),
+        &out,
+        &["--iterations", "2", "--skip-precheck"],
+        "y
+n 5.5
+",
+    );
+    assert_eq!(stderr.matches("simulated in").count(), 2, "{stderr}");
+    assert!(
+        !stdout.contains("iter 1/2") && !stdout.contains("FAILURE"),
+        "the oracle's verdicts are not shown to the person: {stdout}"
+    );
+    let e = crate::util::rrd_entities(&out.join("run.rrd"));
+    for want in ["/attempt/demo/", "/attempt/0/", "/attempt/1/"] {
+        assert!(
+            e.iter().any(|p| p.starts_with(want)),
+            "{want} missing: {e:?}"
+        );
+    }
+    let s = json(&out.join("summary.json"));
+    let watched: Vec<f64> = s["masses_g"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_f64().expect("the watched rollout's mass"))
+        .collect();
+    assert_eq!(watched.len(), 2);
+
+    let verdicts = out.join("verdicts.jsonl");
+    // The file names scene `rice-small`, which is no bundled scene: bad input.
+    let o = psps(
+        d.path(),
+        &["compare", "--verdicts", verdicts.to_str().unwrap()],
+    );
+    assert_bad_input(&o, &["rice-small"]);
+    let o = psps(
+        d.path(),
+        &[
+            "compare",
+            "--verdicts",
+            verdicts.to_str().unwrap(),
+            "--scene",
+            scene.to_str().unwrap(),
+            "--json",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let r: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    assert_eq!(r["mode"], "rejudge");
+    assert_eq!(r["pairs"], 2);
+    assert_eq!(r["reference_teacher"], "human");
+    assert_eq!(
+        r["demo_mass_g"].as_f64().unwrap(),
+        s["demo_mass_g"].as_f64().unwrap(),
+        "the same demo weighs the same"
+    );
+    let rj = lines(&out.join("compare/rejudged.jsonl"));
+    assert_eq!(rj.len(), 2);
+    for (v, m) in rj.iter().zip(&watched) {
+        assert_eq!(
+            v["measurements"]["target_mass_g"].as_f64().unwrap(),
+            *m,
+            "re-judging measures what the person watched, bit for bit"
+        );
+    }
+    // The confusion matrix agrees with the two sides' answers.
+    let human = [true, false];
+    let oracle: Vec<bool> = rj.iter().map(|v| v["success"].as_bool().unwrap()).collect();
+    let agree = human.iter().zip(&oracle).filter(|(a, b)| a == b).count();
+    assert!((r["agreement"].as_f64().unwrap() - agree as f64 / 2.0).abs() < 1e-12);
+    assert!(out.join("compare/compare_mass.png").is_file());
+}
