@@ -47,7 +47,7 @@ use crate::robot::{
 };
 
 /// The seed that made `assets/demos/rice-serving.csv`.
-pub const DEFAULT_SEED: u64 = 2017;
+pub const DEFAULT_SEED: u64 = 2018;
 
 /// Index of `LElbowYaw` in [`LEFT_ARM`].
 const ELBOW_YAW: usize = 2;
@@ -153,34 +153,51 @@ pub struct DemoParams {
     pub handle_start: [f64; 3],
     /// ... to this one, the bowl's back rim (m) [0.1145, 0, -0.0255].
     pub handle_end: [f64; 3],
-    /// How far the bowl centre goes under the pile surface while scooping (m) [0.010].
+    /// How far the bowl centre goes under the pile surface at the end of the
+    /// drag (m) [0.0145]: deeper fills the spoon more (0.010 delivered ~14 g,
+    /// 0.0145 ~20 g), bounded by the handle and hand passing over the rim.
     pub dip_depth: f64,
     /// Tip-down pitch of the spoon while dipping and dragging (rad) [0.314 = 18°]:
     /// lifts the handle over the container's rim.
     pub scoop_pitch: f64,
     /// Where the bowl enters and how far it is dragged, along the spoon's
-    /// horizontal heading from the container centre (m) [0.005, 0.03]
+    /// horizontal heading from the container centre (m) [0.005, 0.027]
     /// (farther puts the hand into the container wall).
     pub drag: [f64; 2],
     /// Height of the bowl centre after the lift (m) [0.76].
     pub lift_z: f64,
+    /// Tip-down pitch at the end of the drag (rad) [0.314 = 18°, as `scoop_pitch`].
+    pub drag_end_pitch: f64,
+    /// Height above the pile surface where the spoon is level again (m) [0.04].
+    pub level_rise: f64,
+    /// Pitch when levelled and lifted (rad; negative = tip up) [0].
+    pub level_pitch: f64,
+    /// Where the level keyframe is along the heading (m) [0.027, straight above
+    /// the drag's end].
+    pub level_along: f64,
+    /// Height of the dip keyframe (where the bowl enters) above the drag's
+    /// depth (m) [0.004]: the bowl goes deeper while dragged forward.
+    pub dip_above: f64,
     /// Height of the bowl centre above the target rim when carried (m) [0.06].
     pub carry_above_rim: f64,
     /// Roll of the spoon to dump (rad) [-1.92 = -110°].
     pub dump_roll: f64,
-    /// The value `LElbowYaw` is held at (rad) [-0.3].
+    /// The value `LElbowYaw` is held at (rad) [-0.1]: with the yaw held, the
+    /// other four joints cannot reach every tilt; -0.1 lets the spoon tip
+    /// down ~1.5° more in the rice than -0.3 (more handle clearance over the
+    /// rim for the same depth).
     pub elbow_yaw: f64,
     /// `LHand` opening while holding the spoon (0 closed .. 1 open) [0.3].
     pub hand: f64,
     /// The arm at the start (a joint-space pose: the teacher takes the arm
     /// from rest), `LShoulderPitch, LShoulderRoll, LElbowRoll, LWristYaw`
-    /// (rad) [0.8, 0.6, -1.4, 0.3]: spoon in front of the belly, 15 cm above
+    /// (rad) [0.8, 0.7, -1.4, 0.3] (hand 16 mm clear of the torso): spoon in front of the belly, 9 cm above
     /// the table.
     pub start: [f64; 4],
     /// How far `LShoulderPitch` is first raised (decreased) from `start`
     /// before the arm swings over to the container (rad) [0.25].
     pub raise_pitch: f64,
-    /// The arm at the end hold, same joints (rad) [0.8, 0.5, -1.1, 0.3]
+    /// The arm at the end hold, same joints (rad) [0.7, 0.5, -1.1, 0.3]
     /// (hand >= 3 cm from the torso, spoon clear of the target bowl);
     /// `LWristYaw` is left where the half-way turn back after the dump put it.
     pub end: [f64; 4],
@@ -218,17 +235,22 @@ impl Default for DemoParams {
             spoon_thickness: 0.003,
             handle_start: [-0.03, 0.0, 0.0],
             handle_end: [0.1145, 0.0, -0.0255],
-            dip_depth: 0.010,
+            dip_depth: 0.0145,
             scoop_pitch: 18f64.to_radians(),
-            drag: [0.005, 0.03],
+            drag: [0.005, 0.027],
             lift_z: 0.76,
+            drag_end_pitch: 18f64.to_radians(),
+            level_rise: 0.04,
+            level_pitch: 0.0,
+            level_along: 0.027,
+            dip_above: 0.004,
             carry_above_rim: 0.06,
             dump_roll: -110f64.to_radians(),
-            elbow_yaw: -0.3,
+            elbow_yaw: -0.1,
             hand: 0.3,
-            start: [0.8, 0.6, -1.4, 0.3],
+            start: [0.8, 0.7, -1.4, 0.3],
             raise_pitch: 0.25,
-            end: [0.8, 0.5, -1.1, 0.3],
+            end: [0.7, 0.5, -1.1, 0.3],
             duration: 14.0,
             waypoints: 91,
             tremor: 0.003,
@@ -478,6 +500,14 @@ pub fn keyframes(model: &RobotModel, params: &DemoParams) -> Result<Vec<Keyframe
     let t = params.target_center;
     let carry_z = params.target_rim_z + params.carry_above_rim;
     let level = Tilt::LEVEL;
+    let drag_end = Tilt {
+        pitch: params.drag_end_pitch,
+        roll: 0.0,
+    };
+    let lifted = Tilt {
+        pitch: params.level_pitch,
+        roll: 0.0,
+    };
     enum Aim {
         Task(Point3<f64>, Tilt),
         Joints([f64; 4]),
@@ -526,25 +556,31 @@ pub fn keyframes(model: &RobotModel, params: &DemoParams) -> Result<Vec<Keyframe
         ),
         (
             "dip",
-            Aim::Task(along(params.drag[0], scoop_z + 0.004), scoop),
+            Aim::Task(along(params.drag[0], scoop_z + params.dip_above), scoop),
             1.2,
             Guided,
         ),
         (
             "drag",
-            Aim::Task(along(params.drag[1], scoop_z), scoop),
+            Aim::Task(along(params.drag[1], scoop_z), drag_end),
             1.3,
             Guided,
         ),
         (
             "level",
-            Aim::Task(along(params.drag[1], params.pile_surface_z + 0.025), level),
+            Aim::Task(
+                along(
+                    params.level_along,
+                    params.pile_surface_z + params.level_rise,
+                ),
+                lifted,
+            ),
             1.0,
             Guided,
         ),
         (
             "lift",
-            Aim::Task(along(0.5 * params.drag[1], params.lift_z), level),
+            Aim::Task(along(0.5 * params.drag[1], params.lift_z), lifted),
             1.3,
             Guided,
         ),
