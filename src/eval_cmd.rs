@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use psps::Trajectory;
-use psps_sim::rice::{rollout, RiceScene, RolloutOptions, SceneConfig};
+use psps_sim::rice::{rollout, RolloutOptions};
 
 use crate::exit::{bad_input, internal};
 use crate::scene;
@@ -34,19 +34,15 @@ pub struct EvalArgs {
     /// Bring your own URDF (instead of the scene's).
     #[command(flatten)]
     pub urdf: crate::bridge::UrdfArgs,
+
+    #[command(flatten)]
+    pub physics: crate::run_rice::PhysicsArgs,
 }
 
 /// Runs `psps eval`: exit 0 when the rollout is valid, 1 when it is not (blow-up, grains flying off).
 pub fn execute(args: &EvalArgs) -> Result<u8> {
     let loc = scene::locate(&args.scene)?;
-    let scene = match args.urdf.robot_model()? {
-        None => RiceScene::from_file(&loc.path)?,
-        Some(model) => {
-            let cfg = SceneConfig::from_file(&loc.path).map_err(|e| bad_input(e.to_string()))?;
-            RiceScene::from_config_with_robot(cfg, &loc.path, Some(model))
-                .map_err(|e| bad_input(e.to_string()))?
-        }
-    };
+    let scene = crate::run_rice::load_scene(&loc.path, &args.urdf, &args.physics)?;
     let traj = match &args.traj {
         Some(p) => Trajectory::read(p)?,
         None => scene.demo().cloned().ok_or_else(|| {

@@ -160,6 +160,9 @@ pub struct RunArgs {
     /// rice-serving: bring your own URDF (instead of the scene's).
     #[command(flatten)]
     pub urdf: crate::bridge::UrdfArgs,
+
+    #[command(flatten)]
+    pub physics: crate::run_rice::PhysicsArgs,
 }
 
 /// A validated run configuration (units of delta: the scene's, px or rad).
@@ -402,6 +405,14 @@ pub fn execute(args: &RunArgs) -> Result<u8> {
             "--urdf: the 2D scene {} has no robot; --urdf is for rice-serving",
             loc.name
         ))),
+        Scene::Feeding2d(_)
+            if args.physics.physics_rate.is_some() || args.physics.solver_iterations.is_some() =>
+        {
+            Err(bad_input(format!(
+                "--physics-rate / --solver-iterations: the 2D scene {} has no physics; they are for rice-serving",
+                loc.name
+            )))
+        }
         Scene::Feeding2d(s) => execute_feeding2d(args, &loc, s, &cfg),
         Scene::RiceServing { .. } => crate::run_rice::execute(
             args,

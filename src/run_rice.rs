@@ -105,17 +105,49 @@ fn load_demo(args: &RunArgs, scene: &RiceScene) -> Result<(Trajectory, DemoSourc
     }
 }
 
+/// `--physics-rate`, `--solver-iterations`: the scene's physics settings
+/// overridden for one command (a convergence study without editing TOML).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct PhysicsArgs {
+    /// rice-serving: physics steps per second (Hz) instead of the scene's `physics.rate_hz`.
+    #[arg(long, value_name = "HZ")]
+    pub physics_rate: Option<f64>,
+    /// rice-serving: rapier solver iterations (substeps) per step instead of the scene's
+    /// `physics.solver_iterations`.
+    #[arg(long, value_name = "N")]
+    pub solver_iterations: Option<usize>,
+}
+
+/// Loads a rice-serving scene with `--urdf` and the physics overrides
+/// applied; every error is bad input naming the file, flag or field.
+pub fn load_scene(
+    path: &Path,
+    urdf: &crate::bridge::UrdfArgs,
+    physics: &PhysicsArgs,
+) -> Result<RiceScene> {
+    let model = urdf.robot_model()?;
+    let mut c = psps_sim::rice::SceneConfig::from_file(path)?;
+    if let Some(r) = physics.physics_rate {
+        c.physics.rate_hz = r;
+    }
+    if let Some(n) = physics.solver_iterations {
+        c.physics.solver_iterations = n;
+    }
+    let flagged = physics.physics_rate.is_some() || physics.solver_iterations.is_some();
+    RiceScene::from_config_with_robot(c, path, model).map_err(|e| {
+        if flagged {
+            bad_input(format!(
+                "{e} (with --physics-rate / --solver-iterations applied)"
+            ))
+        } else {
+            bad_input(e.to_string())
+        }
+    })
+}
+
 /// Runs PSPS on a rice-serving scene.
 pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOptions) -> Result<u8> {
-    let scene = match args.urdf.robot_model()? {
-        None => RiceScene::from_file(&loc.path)?,
-        Some(model) => {
-            let cfg = psps_sim::rice::SceneConfig::from_file(&loc.path)
-                .map_err(|e| bad_input(e.to_string()))?;
-            RiceScene::from_config_with_robot(cfg, &loc.path, Some(model))
-                .map_err(|e| bad_input(e.to_string()))?
-        }
-    };
+    let scene = load_scene(&loc.path, &args.urdf, &args.physics)?;
     let (demo, source) = load_demo(args, &scene)?;
     let out = args
         .out
@@ -134,11 +166,13 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         demo.duration()
     );
     println!(
-        "  {} grains of {} ({:.3} g each, {:.1} g in all); schedule delta0 = {} rad, growth {}, split {}; {} iterations; threshold {}% of the demo's mass{}",
+        "  {} grains of {} ({:.3} g each, {:.1} g in all); physics {} Hz, {} solver iterations; schedule delta0 = {} rad, growth {}, split {}; {} iterations; threshold {}% of the demo's mass{}",
         c.particles.count,
         c.food,
         scene.grain_mass_g(),
         scene.total_mass_g(),
+        c.physics.rate_hz,
+        c.physics.solver_iterations,
         figures::fmt_delta(cfg.delta0),
         cfg.growth,
         cfg.split,

@@ -63,3 +63,45 @@ fn eval_prints_a_conserving_summary_and_writes_rrd() {
     );
     crate::util::assert_bad_input(&o, &["/no/such.csv"]);
 }
+
+/// `--physics-rate` / `--solver-iterations` do exactly what editing the
+/// scene's `[physics]` does (same bits), and bad values are bad input.
+#[test]
+fn physics_overrides_equal_editing_the_scene() {
+    let d = tmp();
+    let scene = reduced_scene(d.path(), 600);
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let edited = text
+        .replace("rate_hz = 120.0", "rate_hz = 60.0")
+        .replace("solver_iterations = 2", "solver_iterations = 3");
+    assert!(edited.contains("rate_hz = 60.0") && edited.contains("solver_iterations = 3"));
+    let edited = crate::util::write(d.path(), "rice-60.toml", &edited);
+    let eval = |args: &[&str]| {
+        let o = psps(d.path(), args);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        let mut v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+        v.as_object_mut()
+            .unwrap()
+            .retain(|k, _| !k.contains("wall") && !k.contains("realtime"));
+        v
+    };
+    let s = scene.to_str().unwrap();
+    let flagged = eval(&[
+        "eval",
+        "--scene",
+        s,
+        "--json",
+        "--physics-rate",
+        "60",
+        "--solver-iterations",
+        "3",
+    ]);
+    let by_file = eval(&["eval", "--scene", edited.to_str().unwrap(), "--json"]);
+    assert_eq!(flagged, by_file);
+    let default = eval(&["eval", "--scene", s, "--json"]);
+    assert_ne!(flagged, default, "the rate is applied");
+    for bad in [["--physics-rate", "0"], ["--solver-iterations", "0"]] {
+        let o = psps(d.path(), &["eval", "--scene", s, bad[0], bad[1]]);
+        crate::util::assert_bad_input(&o, &["physics"]);
+    }
+}

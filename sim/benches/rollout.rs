@@ -4,6 +4,9 @@
 //! delivered mass with and without the speed-ups, on the same seeds.
 //!
 //! `cargo bench -p psps-sim --bench rollout [-- --bias [--seeds N]] [-- --scene PATH]`
+//! `cargo bench -p psps-sim --bench rollout -- --demo-only --freeze off --repeat 7`: the
+//! demo rollout's realtime factor, median and spread over identical rollouts
+//! (the same bits each time; only the machine varies).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -42,6 +45,40 @@ fn phases(rec: &RolloutRecord, cuts: &[(f64, &str)], n: usize, rate: f64) {
         let _ = i;
     }
     print!("{line}");
+}
+
+/// CPU time (s) this thread has used, from /proc/thread-self/stat (Linux;
+/// clock ticks of 10 ms); `None` elsewhere. Unlike wall time it does not
+/// grow when other processes share the cores.
+fn thread_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // fields after the `(comm)`: state is field 3; utime, stime are 14, 15
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Runs `f`, returning its value and the thread CPU seconds it used.
+fn cpu_timed<T>(f: impl FnOnce() -> T) -> (T, Option<f64>) {
+    let c0 = thread_cpu_s();
+    let v = f();
+    let used = match (c0, thread_cpu_s()) {
+        (Some(a), Some(b)) => Some(b - a),
+        _ => None,
+    };
+    (v, used)
+}
+
+fn report_cpu(rec: &RolloutRecord, cpu_s: Option<f64>) {
+    if let Some(c) = cpu_s.filter(|c| *c > 0.0) {
+        println!(
+            "  CPU: {:.2} s of this thread => realtime x{:.2} per CPU second (wall x{:.2}; the two differ when other processes share the cores)",
+            c,
+            rec.sim_time_s / c,
+            rec.sim_time_s / rec.wall_time_s
+        );
+    }
 }
 
 fn report(label: &str, rec: &RolloutRecord, cuts: &[(f64, &str)], rate: f64) {
@@ -130,6 +167,12 @@ fn main() {
         }
     };
     let rate = cfg.physics.rate_hz;
+    if let Ok(l) = std::fs::read_to_string("/proc/loadavg") {
+        println!(
+            "load average {} (a quiet 2-core machine reads below 1)",
+            l.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+        );
+    }
     println!(
         "scene {}: {} grains of {} mm ({}), {} Hz, {} solver iterations, length_unit {}, freeze {}",
         scene_path.display(),
@@ -166,8 +209,9 @@ fn main() {
             freeze: Some(freeze),
             ..Default::default()
         };
-        let rec = rollout_spoon_path(&settled, &path, &opts).unwrap();
+        let (rec, cpu) = cpu_timed(|| rollout_spoon_path(&settled, &path, &opts).unwrap());
         report(&format!("spoon path, freeze {freeze}"), &rec, &cuts, rate);
+        report_cpu(&rec, cpu);
     }
     if let (false, Ok(_), Some(demo)) = (path_only, &full, scene.demo()) {
         let d = demo.duration();
@@ -175,13 +219,35 @@ fn main() {
             .map(|k| (d * k as f64 / 10.0, "demo"))
             .chain([(1e9, "settle")])
             .collect();
+        let repeat: usize = arg("--repeat").and_then(|v| v.parse().ok()).unwrap_or(1);
         for &freeze in &freezes {
             let opts = RolloutOptions {
                 freeze: Some(freeze),
                 ..Default::default()
             };
-            let rec = rollout(&settled, demo, &opts).unwrap();
+            let (rec, cpu) = cpu_timed(|| rollout(&settled, demo, &opts).unwrap());
             report(&format!("demo, freeze {freeze}"), &rec, &cuts, rate);
+            report_cpu(&rec, cpu);
+            if repeat > 1 {
+                // The same rollout again (same bits): only the time varies, with the machine.
+                let mut rt = vec![rec.sim_time_s / rec.wall_time_s];
+                for _ in 1..repeat {
+                    let r = rollout(&settled, demo, &opts).unwrap();
+                    assert_eq!(
+                        r.summary().target_mass_g,
+                        rec.summary().target_mass_g,
+                        "a repeated rollout must give the same bits"
+                    );
+                    rt.push(r.sim_time_s / r.wall_time_s);
+                }
+                rt.sort_by(f64::total_cmp);
+                println!(
+                    "  realtime over {repeat} identical rollouts: median x{:.2}, min x{:.2}, max x{:.2}",
+                    rt[rt.len() / 2],
+                    rt[0],
+                    rt[rt.len() - 1]
+                );
+            }
             if args.iter().any(|a| a == "--dump") {
                 dump(&rec, settled.report.surface_z);
             }
