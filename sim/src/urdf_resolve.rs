@@ -277,6 +277,9 @@ pub fn resolve_robot(
             };
             match locate_and_check(&uri, base_dir, urdf, &name, opts, hull_scale) {
                 Ok(path) => {
+                    if let Some(w) = collada_unit_warning(&path) {
+                        warnings.push(format!("warning: {urdf}: link `{name}`: {w}"));
+                    }
                     *filename = path.display().to_string();
                     meshes.push(ResolvedMesh {
                         link: name.clone(),
@@ -554,6 +557,57 @@ fn fallback_box(link: &Link) -> ([f64; 3], Option<Pose>) {
         [edge(sq[0]), edge(sq[1]), edge(sq[2])],
         Some(link.inertial.origin.clone()),
     )
+}
+
+/// A warning for a Collada file that the mesh loader (mesh-loader 0.1.13)
+/// would misplace: it scales the vertices by `<unit meter>` but takes node
+/// translations (`<translate>`, the last column of `<matrix>`) as metres.
+/// `None` when the file is not `.dae`, its unit is 1 m, or no node translates.
+pub fn collada_unit_warning(path: &Path) -> Option<String> {
+    let is_dae = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("dae"));
+    if !is_dae {
+        return None;
+    }
+    let text = std::fs::read_to_string(path).ok()?;
+    let unit: f64 = text
+        .split("<unit")
+        .nth(1)
+        .and_then(|t| t.split("meter=\"").nth(1))
+        .and_then(|t| t.split('"').next())
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or(1.0);
+    if (unit - 1.0).abs() < 1e-12 {
+        return None;
+    }
+    let numbers = |body: &str| -> Vec<f64> {
+        body.split_whitespace()
+            .filter_map(|v| v.parse().ok())
+            .collect()
+    };
+    let bodies = |tag: &str| -> Vec<Vec<f64>> {
+        text.split(&format!("<{tag}"))
+            .skip(1)
+            .filter_map(|t| t.split_once('>').map(|(_, rest)| rest))
+            .filter_map(|t| t.split(&format!("</{tag}>")).next())
+            .map(numbers)
+            .collect()
+    };
+    let moved = bodies("translate")
+        .iter()
+        .any(|v| v.iter().any(|x| x.abs() > 1e-12))
+        || bodies("matrix")
+            .iter()
+            .any(|m| m.len() == 16 && [3, 7, 11].iter().any(|&i| m[i].abs() > 1e-12));
+    moved.then(|| {
+        format!(
+            "mesh {}: Collada with <unit meter=\"{unit}\"> and translated nodes: the mesh loader \
+             scales the vertices but not the node translations, so the shape may sit in the wrong place; \
+             convert it to STL (or bake the node transforms) and check it with `psps eval --rerun F.rrd`",
+            path.display()
+        )
+    })
 }
 
 /// A binary STL of the axis-aligned box with corners `lo`, `hi` (m; 12

@@ -298,3 +298,140 @@ fn the_rollout_simulates_the_mesh_link() {
         }
     }
 }
+
+/// The cube [0, 1]^3 (in the file's units) as OBJ text.
+fn unit_cube_obj() -> String {
+    let mut t = String::new();
+    for i in 0..8 {
+        t += &format!("v {} {} {}\n", i & 1, (i >> 1) & 1, (i >> 2) & 1);
+    }
+    for f in [
+        [1, 3, 4, 2],
+        [5, 6, 8, 7],
+        [1, 2, 6, 5],
+        [3, 7, 8, 4],
+        [1, 5, 7, 3],
+        [2, 4, 8, 6],
+    ] {
+        t += &format!(
+            "f {} {} {}\nf {} {} {}\n",
+            f[0], f[1], f[2], f[0], f[2], f[3]
+        );
+    }
+    t
+}
+
+/// The same cube as COLLADA with `<unit meter>` and a node transform:
+/// mesh-loader applies both, so the hull comes out in metres where the
+/// node puts it (the official Pepper meshes are Collada).
+fn unit_cube_dae(unit_m: f64, translate: [f64; 3]) -> String {
+    let mut pos = String::new();
+    for i in 0..8 {
+        pos += &format!("{} {} {} ", i & 1, (i >> 1) & 1, (i >> 2) & 1);
+    }
+    let mut idx = String::new();
+    for f in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        idx += &format!("{} {} {} {} {} {} ", f[0], f[1], f[2], f[0], f[2], f[3]);
+    }
+    let [x, y, z] = translate;
+    format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="u" meter="{unit_m}"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="cube-mesh" name="cube">
+      <mesh>
+        <source id="cube-pos">
+          <float_array id="cube-pos-array" count="24">{pos}</float_array>
+          <technique_common>
+            <accessor source="#cube-pos-array" count="8" stride="3">
+              <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+            </accessor>
+          </technique_common>
+        </source>
+        <vertices id="cube-vtx"><input semantic="POSITION" source="#cube-pos"/></vertices>
+        <triangles count="12">
+          <input semantic="VERTEX" source="#cube-vtx" offset="0"/>
+          <p>{idx}</p>
+        </triangles>
+      </mesh>
+    </geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="scene">
+      <node id="cube" name="cube">
+        <matrix>1 0 0 {x} 0 1 0 {y} 0 0 1 {z} 0 0 0 1</matrix>
+        <instance_geometry url="#cube-mesh"/>
+      </node>
+    </visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"##
+    )
+}
+
+#[test]
+fn obj_and_collada_meshes_become_hulls_in_metres() {
+    let d = scratch("formats");
+    let obj = d.join("cube.obj");
+    std::fs::write(&obj, unit_cube_obj()).unwrap();
+    let h = ConvexHull::from_mesh_file(&obj, [0.02, 0.03, 0.04]).unwrap();
+    let (lo, hi) = h.aabb();
+    for k in 0..3 {
+        assert!(lo[k].abs() < 1e-7, "{lo:?}");
+        assert!((hi[k] - [0.02, 0.03, 0.04][k]).abs() < 1e-7, "{hi:?}");
+    }
+    assert!((h.volume() - 0.02 * 0.03 * 0.04).abs() < 1e-10);
+    // Millimetres, and a node placing the cube at (10, 20, 30) mm. mesh-loader
+    // 0.1.13 scales the vertices by the unit but takes the node's
+    // translation as metres: the cube is 1 mm wide, at (10, 20, 30) m. This
+    // test pins that behaviour (it fails when the loader is fixed), and the
+    // resolver warns about such files.
+    let dae = d.join("cube.dae");
+    std::fs::write(&dae, unit_cube_dae(0.001, [10.0, 20.0, 30.0])).unwrap();
+    let h = ConvexHull::from_mesh_file(&dae, [1.0; 3]).unwrap();
+    let (lo, hi) = h.aabb();
+    for k in 0..3 {
+        let at = [10.0, 20.0, 30.0][k];
+        assert!((lo[k] - at).abs() < 1e-5, "{lo:?} {hi:?}");
+        assert!((hi[k] - lo[k] - 0.001).abs() < 1e-5, "{lo:?} {hi:?}");
+    }
+    let w = urdf_resolve::collada_unit_warning(&dae).expect("a warning");
+    assert!(w.contains("cube.dae") && w.contains("STL"), "{w}");
+    let u = d.join("robot.urdf");
+    std::fs::write(
+        &u,
+        with_probe(&bundled_urdf(), "cube.dae", "1 1 1", [0.0; 3]),
+    )
+    .unwrap();
+    let r = resolve_urdf_file(&u, &ResolveOptions::default()).unwrap();
+    assert!(
+        r.warnings
+            .iter()
+            .any(|x| x.contains("`probe`") && x.contains("cube.dae")),
+        "{:?}",
+        r.warnings
+    );
+    // in metres, or without a translation, the file is taken as written
+    let plain = d.join("plain.dae");
+    std::fs::write(&plain, unit_cube_dae(1.0, [0.1, 0.0, 0.0])).unwrap();
+    assert!(urdf_resolve::collada_unit_warning(&plain).is_none());
+    let h = ConvexHull::from_mesh_file(&plain, [1.0; 3]).unwrap();
+    assert!((h.aabb().0[0] - 0.1).abs() < 1e-6 && (h.aabb().1[0] - 1.1).abs() < 1e-6);
+    let mm_here = d.join("mm.dae");
+    std::fs::write(&mm_here, unit_cube_dae(0.001, [0.0; 3])).unwrap();
+    assert!(urdf_resolve::collada_unit_warning(&mm_here).is_none());
+    let h = ConvexHull::from_mesh_file(&mm_here, [1.0; 3]).unwrap();
+    assert!(
+        (h.aabb().1[2] - 0.001).abs() < 1e-7,
+        "mm vertices become metres"
+    );
+}
