@@ -294,3 +294,21 @@ fn a_broken_rice_scene_is_bad_input_everywhere() {
     let o = psps(dir.path(), &["eval", "--scene", p.to_str().unwrap()]);
     assert_bad_input(&o, &["nodemo.toml", "no-such-demo.csv"]);
 }
+
+/// A trajectory the robot cannot play is bad input naming the file and the
+/// channel, for a rollout and for the pre-check alike.
+#[test]
+fn a_trajectory_with_an_unknown_joint_names_the_file_and_channel() {
+    let dir = tmp();
+    let p = write(
+        dir.path(),
+        "foo.csv",
+        "t,LShoulderPitch,Foo\n0,1,2\n1,1,2\n2,1,2\n3,1,2\n4,1,2\n",
+    );
+    for cmd in ["eval", "precheck"] {
+        let o = psps(dir.path(), &[cmd, "--traj", p.to_str().unwrap()]);
+        assert_bad_input(&o, &["Foo", "joint"]);
+    }
+    let o = psps(dir.path(), &["eval", "--traj", p.to_str().unwrap()]);
+    assert_bad_input(&o, &["foo.csv"]);
+}

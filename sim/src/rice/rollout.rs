@@ -25,8 +25,9 @@ pub enum RolloutError {
     /// The scene has no robot model (built with `RiceScene::spoon_only`).
     #[error("the scene has no robot model: a joint trajectory needs one")]
     NoRobot,
-    /// The trajectory names a joint the robot lacks.
-    #[error("trajectory `{source_name}`: channel `{joint}` is not a joint of the robot (known: {known})")]
+    /// The trajectory names a joint the robot lacks. (The message leaves the
+    /// trajectory's file to the caller, which knows it.)
+    #[error("channel `{joint}` is not a moving joint of the robot (known: {known})")]
     UnknownJoint {
         /// Trajectory label.
         source_name: String,
@@ -36,7 +37,7 @@ pub enum RolloutError {
         known: String,
     },
     /// Too few waypoints to interpolate.
-    #[error("trajectory `{source_name}`: {found} waypoints, at least {min} are needed")]
+    #[error("{found} waypoints, at least {min} are needed")]
     TooShort {
         /// Trajectory label.
         source_name: String,
