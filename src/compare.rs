@@ -31,6 +31,7 @@ use psps_oracles::verdicts::{read_verdicts, VerdictRecord, VerdictWriter};
 use serde::Serialize;
 
 use crate::exit::bad_input;
+use crate::scene::Scene;
 
 /// Command-line arguments of `psps compare`.
 #[derive(Debug, Clone, clap::Args)]
@@ -88,76 +89,34 @@ pub struct Rejudge {
     pub demo_mass_g: Option<f64>,
 }
 
-/// A scene file's `kind` and location.
-#[derive(Debug, Clone)]
-pub struct SceneRef {
-    /// The scene file.
-    pub path: PathBuf,
-    /// Its top-level `kind` (`feeding-2d`, `rice-serving`).
-    pub kind: String,
-    /// Its `demo` entry resolved against the file's folder, if it has one.
-    pub demo: Option<PathBuf>,
-}
-
-/// Resolves `--scene NAME|PATH` as `psps run` does ([`crate::scene::locate`])
-/// and reads the file's `kind` and `demo`. Errors are bad input naming the file.
-pub fn resolve_scene(name: &str) -> Result<SceneRef> {
-    let loc = crate::scene::locate(name)?;
-    let path = loc.path;
-    let shown = path.display().to_string();
-    let text = std::fs::read_to_string(&path).map_err(|e| bad_input(format!("{shown}: {e}")))?;
-    let table: toml::Table = toml::from_str(&text)
-        .map_err(|e| bad_input(format!("{shown}: {}", e.to_string().trim_end())))?;
-    let kind = table
-        .get("kind")
-        .and_then(|v| v.as_str())
-        .ok_or_else(|| bad_input(format!("{shown}: no top-level `kind = \"...\"`")))?
-        .to_string();
-    let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
-    let demo = table
-        .get("demo")
-        .and_then(|v| v.as_str())
-        .map(|d| dir.join(d));
-    Ok(SceneRef { path, kind, demo })
-}
-
-/// Reads the scene's `demo` file (CSV or JSON), if it names one.
-pub fn load_demo(scene: &SceneRef) -> Result<Option<Trajectory>> {
-    scene
-        .demo
-        .as_deref()
-        .map(|p| {
-            Trajectory::read(p).with_context(|| format!("the demo of {}", scene.path.display()))
-        })
-        .transpose()
-}
-
 /// Builds the oracle that re-judges candidates of `scene`:
 /// `feeding-2d` -> the 2D geometric oracle with the scene's demo (its `demo`
 /// file, else the generator's demo for its seed); `rice-serving` -> the
 /// scale oracle (success iff the target bowl gets `threshold` x the demo's
 /// mass) on the scene's settled pile, perturbed by `seed` unless it is 0 (as
 /// `psps run --seed`), with the demo weighed once ([`Rejudge::demo_mass_g`]).
-pub fn build_oracle(scene: &SceneRef, threshold: f64, seed: u64) -> Result<Rejudge> {
-    match scene.kind.as_str() {
-        "feeding-2d" => {
-            let s2 = psps_sim::feeding2d::Scene2d::read(&scene.path)?;
-            let demo = match load_demo(scene)? {
-                Some(d) => d,
-                None => psps_sim::feeding2d::generate_demo(&s2, s2.generator.seed()),
+pub fn build_oracle(scene: &Scene, threshold: f64, seed: u64) -> Result<Rejudge> {
+    match scene {
+        Scene::Feeding2d(s2) => {
+            let demo = match &s2.demo {
+                Some(p) => Trajectory::read(p)?,
+                None => psps_sim::feeding2d::generate_demo(s2, s2.generator.seed()),
             };
             Ok(Rejudge {
-                teacher: Box::new(psps_oracles::geometric::GeometricOracle::new(s2.world)),
+                teacher: Box::new(psps_oracles::geometric::GeometricOracle::new(
+                    s2.world.clone(),
+                )),
                 demo,
                 demo_mass_g: None,
             })
         }
-        crate::scene::RICE_SERVING => {
+        Scene::RiceServing { path, .. } => {
             use psps_oracles::scale::{ScaleConfig, ScaleOracle};
-            let rice = psps_sim::rice::RiceScene::from_file(&scene.path)?;
-            let demo = rice.demo().cloned().ok_or_else(|| {
-                bad_input(format!("{}: the scene has no `demo`", scene.path.display()))
-            })?;
+            let rice = psps_sim::rice::RiceScene::from_file(path)?;
+            let demo = rice
+                .demo()
+                .cloned()
+                .ok_or_else(|| bad_input(format!("{}: the scene has no `demo`", path.display())))?;
             let t = std::time::Instant::now();
             let settled = rice.settle(0);
             let perturb = (seed != 0).then_some(seed);
@@ -183,10 +142,10 @@ pub fn build_oracle(scene: &SceneRef, threshold: f64, seed: u64) -> Result<Rejud
             }));
             let demo_mass = oracle
                 .demo_mass_g(perturb)
-                .map_err(|e| bad_input(format!("{}: the demo: {e}", scene.path.display())))?;
+                .map_err(|e| bad_input(format!("{}: the demo: {e}", path.display())))?;
             eprintln!(
                 "compare: {}: pile settled and demo weighed ({demo_mass:.2} g) in {:.1} s; re-judging at {:.0}% of it",
-                scene.path.display(),
+                path.display(),
                 t.elapsed().as_secs_f64(),
                 threshold * 100.0
             );
@@ -196,11 +155,6 @@ pub fn build_oracle(scene: &SceneRef, threshold: f64, seed: u64) -> Result<Rejud
                 demo_mass_g: Some(demo_mass),
             })
         }
-        other => Err(bad_input(format!(
-            "{}: `psps compare` cannot re-judge `{other}` scenes (it knows {}); compare two verdict files with --against instead",
-            scene.path.display(),
-            crate::scene::KINDS.join(", ")
-        ))),
     }
 }
 
@@ -315,7 +269,8 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
                 Some(s) => s.clone(),
                 None => single_scene(&a, &args.verdicts)?,
             };
-            let scene = resolve_scene(&scene_name)?;
+            let loc = crate::scene::locate(&scene_name)?;
+            let scene = crate::scene::load(&loc)?;
             let mut rj = build_oracle(&scene, args.threshold, args.seed)?;
             let path = out_dir.join("rejudged.jsonl");
             let b = rejudge(&a, &mut rj, &scene_name, &path)?;
@@ -339,7 +294,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
                 b,
                 "rejudge",
                 path.display().to_string(),
-                Some(scene.path.display().to_string()),
+                Some(loc.path.display().to_string()),
                 demo_mass,
             )
         }
@@ -981,8 +936,7 @@ mod tests {
     /// (top at y = 400 px) and fails.
     #[test]
     fn rejudge_feeding_2d_with_the_geometric_oracle() {
-        let scene = resolve_scene("feeding-2d").unwrap();
-        assert_eq!(scene.kind, "feeding-2d");
+        let scene = crate::scene::load(&crate::scene::locate("feeding-2d").unwrap()).unwrap();
         let rj = build_oracle(&scene, 0.5, 0).unwrap();
         assert_eq!(rj.teacher.name(), "oracle-2d");
         let demo = rj.demo.clone();
