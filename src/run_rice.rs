@@ -252,6 +252,11 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     let rec = crate::rrd::open_target(&target, "psps_run")?;
     if target != run::RerunTarget::Off {
         println!("  rerun: every rollout logged to {}", target.describe());
+    } else if human {
+        eprintln!(
+            "note: --rerun off: no rollout is shown to you, only each candidate as CSV under {}",
+            out.join("candidates").display()
+        );
     }
 
     let start = Instant::now();
