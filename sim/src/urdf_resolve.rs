@@ -381,27 +381,26 @@ pub fn ensure_spoon_mount(robot: &mut Robot, urdf: &str) -> Result<Option<String
         )
     };
     let mut added = Vec::new();
-    if !has_mount {
-        let name = free_name(robot, MOUNT_JOINT);
+    for (missing, joint, parent, child, origin) in [
+        (
+            !has_mount,
+            MOUNT_JOINT,
+            MOUNT_PARENT,
+            SPOON_MOUNT,
+            MOUNT_ORIGIN,
+        ),
+        (!has_bowl, BOWL_JOINT, SPOON_MOUNT, SPOON_BOWL, BOWL_ORIGIN),
+    ] {
+        if !missing {
+            continue;
+        }
+        let name = free_name(robot, joint);
         added.push(format!(
-            "joint `{name}` {MOUNT_PARENT} -> {SPOON_MOUNT} {}",
-            fmt(MOUNT_ORIGIN)
+            "joint `{name}` {parent} -> {child} {}",
+            fmt(origin)
         ));
-        robot
-            .joints
-            .push(fixed(name, MOUNT_PARENT, SPOON_MOUNT, MOUNT_ORIGIN));
-        robot.links.push(frame(SPOON_MOUNT));
-    }
-    if !has_bowl {
-        let name = free_name(robot, BOWL_JOINT);
-        added.push(format!(
-            "joint `{name}` {SPOON_MOUNT} -> {SPOON_BOWL} {}",
-            fmt(BOWL_ORIGIN)
-        ));
-        robot
-            .joints
-            .push(fixed(name, SPOON_MOUNT, SPOON_BOWL, BOWL_ORIGIN));
-        robot.links.push(frame(SPOON_BOWL));
+        robot.joints.push(fixed(name, parent, child, origin));
+        robot.links.push(frame(child));
     }
     let missing = match (has_mount, has_bowl) {
         (false, false) => format!("links `{SPOON_MOUNT}` and `{SPOON_BOWL}`"),
