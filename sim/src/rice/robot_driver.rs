@@ -121,10 +121,8 @@ impl RobotBinding {
         traj: &psps::Trajectory,
         spoon: &SpoonGeom,
     ) -> Result<RobotDriver<'b>, RolloutError> {
-        let src = "trajectory".to_string();
         if traj.len() < 2 {
             return Err(RolloutError::TooShort {
-                source_name: src,
                 found: traj.len(),
                 min: 2,
             });
@@ -144,7 +142,6 @@ impl RobotBinding {
                     .map(|j| j.name.as_str())
                     .collect();
                 return Err(RolloutError::UnknownJoint {
-                    source_name: src,
                     joint: name.clone(),
                     known: known.join(", "),
                 });

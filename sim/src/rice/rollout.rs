@@ -29,18 +29,14 @@ pub enum RolloutError {
     /// trajectory's file to the caller, which knows it.)
     #[error("channel `{joint}` is not a moving joint of the robot (known: {known})")]
     UnknownJoint {
-        /// Trajectory label.
-        source_name: String,
         /// The channel name.
         joint: String,
         /// The robot's movable joints.
         known: String,
     },
-    /// Too few waypoints to interpolate.
+    /// Too few waypoints to interpolate. (The caller names the file.)
     #[error("{found} waypoints, at least {min} are needed")]
     TooShort {
-        /// Trajectory label.
-        source_name: String,
         /// Waypoints found.
         found: usize,
         /// Least number.
