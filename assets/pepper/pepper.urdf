@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!-- Pepper 1.8 (JulietteY20MP), hand-authored with primitive shapes for psps-bench.
      Kinematic, limit and inertial numbers: ros-naoqi/pepper_robot pepper.urdf (S1, Apache-2.0) and
-     qibullet pepper.urdf (S2, Apache-2.0), via /work/shared/reference/pepper-kinematics.md.
+     qibullet pepper.urdf (S2, Apache-2.0); sources and revisions in README.md beside this file.
      Tree re-rooted at the ground as in qibullet (S2): base_link -> base_footprint -> Tibia -> KneePitch ->
      Pelvis -> HipPitch -> Hip -> HipRoll -> torso. No mesh data; see README.md beside this file. -->
 <robot name="pepper_psps">

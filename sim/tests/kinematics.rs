@@ -1,6 +1,6 @@
 //! The Pepper model (assets/pepper/pepper.urdf) against the fact sheet's
-//! independent numbers (/work/shared/reference/pepper-kinematics.md, computed
-//! there by FK on the ros-naoqi URDF S1), plus the loader's error reports.
+//! independent numbers (computed by FK on the ros-naoqi URDF, S1 in
+//! assets/pepper/README.md), plus the loader's error reports.
 
 use std::path::PathBuf;
 
