@@ -7,6 +7,8 @@ use std::process::{Command, Output};
 
 use psps::Trajectory;
 
+use crate::util::tmp;
+
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/bridge")
@@ -71,7 +73,7 @@ const LIMITS_URDF: &str = r#"<?xml version="1.0"?>
 
 #[test]
 fn import_naoqi_device_keys_trims_dedups_and_resamples() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let out = dir.path().join("demo.csv");
     let report = dir.path().join("report.json");
     let o = psps(&[
@@ -114,7 +116,7 @@ fn import_naoqi_device_keys_trims_dedups_and_resamples() {
 
 #[test]
 fn import_degrees_converts_and_reports_limits() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let urdf = dir.path().join("limits.urdf");
     std::fs::write(&urdf, LIMITS_URDF).unwrap();
     let out = dir.path().join("demo.csv");
@@ -155,7 +157,7 @@ fn import_degrees_converts_and_reports_limits() {
 
 #[test]
 fn import_ros_maps_shuffled_names() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let out = dir.path().join("demo.csv");
     let o = psps(&[
         "import",
@@ -186,7 +188,7 @@ fn assert_bad_input(o: &Output, wants: &[&str]) {
 
 #[test]
 fn malformed_recordings_exit_2_naming_file_line_column() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let out = dir.path().join("x.csv");
     let naoqi = fixture("naoqi_malformed.csv");
     let o = psps(&["import", "--input", s(&naoqi), "--out", s(&out)]);
@@ -296,7 +298,7 @@ fn python3() -> Option<&'static str> {
 
 #[test]
 fn export_naoqi_python_compiles_and_carries_the_csv() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let (csv, traj) = write_traj(dir.path());
     let script = dir.path().join("play.py");
     let o = psps(&[
@@ -425,7 +427,7 @@ fn run_with_fake_sdk(py: &str, dir: &Path, script: &Path, with_qi: bool) -> Vec<
 #[test]
 fn naoqi_python_script_drives_almotion_with_the_csv_lists() {
     let Some(py) = python3() else { return };
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let (csv, traj) = write_traj(dir.path());
     let script = dir.path().join("play.py");
     ok(&psps(&[
@@ -488,7 +490,7 @@ fn naoqi_python_script_also_runs_on_python2() {
         eprintln!("SKIPPED: python2 not found");
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let (csv, _) = write_traj(dir.path());
     let script = dir.path().join("play.py");
     ok(&psps(&[
@@ -515,7 +517,7 @@ fn naoqi_python_script_also_runs_on_python2() {
 
 #[test]
 fn export_naoqi_json_to_stdout() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let (csv, traj) = write_traj(dir.path());
     let o = psps(&[
         "export",
@@ -549,7 +551,7 @@ fn export_naoqi_json_to_stdout() {
 
 #[test]
 fn export_csv_then_import_round_trips_exactly() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let (_, traj) = write_traj(dir.path());
     // Times from 0, as import writes them.
     let t0: Vec<f64> = traj.times().iter().map(|t| t - 0.25).collect();
@@ -643,7 +645,7 @@ fn user_urdf(dir: &Path, mesh: &str, write_mesh: bool) -> PathBuf {
 
 #[test]
 fn precheck_runs_on_a_user_urdf_with_a_mesh_and_no_spoon_mount() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let urdf = user_urdf(dir.path(), "meshes/forearm.stl", true);
     let o = psps(&[
         "precheck",
@@ -674,7 +676,7 @@ fn precheck_runs_on_a_user_urdf_with_a_mesh_and_no_spoon_mount() {
 
 #[test]
 fn a_missing_mesh_is_bad_input_unless_primitive_fallback() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let urdf = user_urdf(dir.path(), "meshes/forearm_missing.stl", false);
     let base = [
         "precheck",
@@ -738,7 +740,7 @@ fn a_missing_mesh_is_bad_input_unless_primitive_fallback() {
 
 #[test]
 fn urdf_on_the_2d_scene_is_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let urdf = user_urdf(dir.path(), "meshes/forearm.stl", true);
     let o = psps(&["run", "--scene", "feeding-2d", "--urdf", s(&urdf)]);
     assert_bad_input(&o, &["--urdf", "no robot"]);
@@ -746,7 +748,7 @@ fn urdf_on_the_2d_scene_is_bad_input() {
 
 #[test]
 fn eval_rolls_out_on_a_user_urdf() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tmp();
     let urdf = user_urdf(dir.path(), "meshes/forearm.stl", true);
     let o = psps(&[
         "eval",

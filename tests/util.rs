@@ -47,9 +47,35 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-/// A fresh temporary directory.
-pub fn tmp() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap()
+/// A fresh, empty directory under the system temp dir, removed when dropped.
+///
+/// Our own few lines instead of the `tempfile` crate: as a dev-dependency it switched on features
+/// of crates shared with the main build (getrandom, rustix), so `cargo test --release` rebuilt
+/// rapier and rerun a second time.
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    /// The directory's path.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A fresh temporary directory, unique within and across test processes.
+pub fn tmp() -> TempDir {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("psps-test-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    TempDir(dir)
 }
 
 /// Asserts exit code 2, no panic, and every needle in stderr.
