@@ -4,7 +4,7 @@
 //! factorization reused) for one factor + solve, which is what justifies
 //! `psps::banded`.
 //!
-//! Run: `cargo bench -p psps --bench smoother`. After the criterion groups, a
+//! Run: `cargo bench -p psps-solver-bench --bench smoother`. After the criterion groups, a
 //! linearity line prints the time per waypoint of each size (one timed loop per
 //! size, outside criterion).
 
