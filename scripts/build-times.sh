@@ -25,13 +25,16 @@ git clone --quiet "$repo" "$work/clone"
 cd "$work/clone"
 echo "build-times: clone of $(git rev-parse --short HEAD) in $work/clone, target $target, $(nproc) cores"
 
-declare -a names secs
+declare -a names secs cpus
 step() {
     local name=$1
     shift
     local t0 t1
     t0=$(date +%s.%N)
-    "$@" >"$work/$name.log" 2>&1 || {
+    # CPU time (user + sys of the step and its children) next to the wall time: on a shared machine
+    # the wall time moves with the load, the CPU time much less.
+    TIMEFORMAT='%U %S'
+    { time "$@" >"$work/$name.log" 2>&1; } 2>"$work/$name.cpu" || {
         echo "build-times: step '$name' failed; see $work/$name.log" >&2
         tail -20 "$work/$name.log" >&2
         exit 1
@@ -39,7 +42,8 @@ step() {
     t1=$(date +%s.%N)
     names+=("$name")
     secs+=("$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }')")
-    printf 'build-times: %-40s %7.1f s\n' "$name" "${secs[-1]}"
+    cpus+=("$(awk '{ printf "%.1f", $1 + $2 }' "$work/$name.cpu")")
+    printf 'build-times: %-40s %7.1f s wall, %7.1f s CPU, load %s\n' "$name" "${secs[-1]}" "${cpus[-1]}" "$(cut -d' ' -f1-3 /proc/loadavg)"
 }
 
 step "cargo run --release -- run" cargo run --release -- run --out "$work/out"
@@ -47,10 +51,12 @@ step "cargo test --release" cargo test --release
 step "cargo clippy --release --all-targets" cargo clippy --release --all-targets -- -D warnings
 
 echo
-echo "| step (fresh clone, empty target dir, $(nproc) cores) | wall time |"
-echo "|---|---|"
+echo "| step (fresh clone, empty target dir, $(nproc) cores) | wall time | CPU time |"
+echo "|---|---|---|"
 for i in "${!names[@]}"; do
-    printf '| `%s` | %s min |\n' "${names[$i]}" "$(awk -v s="${secs[$i]}" 'BEGIN { printf "%.1f", s / 60 }')"
+    printf '| `%s` | %s min | %s min |\n' "${names[$i]}" \
+        "$(awk -v s="${secs[$i]}" 'BEGIN { printf "%.1f", s / 60 }')" \
+        "$(awk -v s="${cpus[$i]}" 'BEGIN { printf "%.1f", s / 60 }')"
 done
 echo
 echo "build-times: the run's results are in $work/out"
