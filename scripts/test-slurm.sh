@@ -53,7 +53,8 @@ since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
 say() { echo "test-slurm: $*"; }
 
 work=""
-pids=()
+pids=() # daemons started here, in order (names: daemons)
+daemons=()
 jobs_submitted=()
 fail() {
     echo "test-slurm: FAILED: $*" >&2
@@ -72,6 +73,8 @@ cleanup() {
     fi
     if [[ $rc -ne 0 && -n $work ]]; then
         for f in "$work"/slurmctld.log "$work"/slurmd.log "$work"/munged.log "$work"/logs/*.log; do
+            # A daemon that stopped before opening its log said why on stderr.
+            [[ -s $f || ! -s ${f%.log}.stderr ]] || f=${f%.log}.stderr
             [[ -f $f ]] || continue
             echo "---- tail of $f" >&2
             tail -n 15 "$f" >&2
@@ -133,7 +136,7 @@ fi
 munged --foreground --force --key-file="$key" --socket="$sock" \
     --pid-file="$work/munge/munged.pid" --seed-file="$work/munge/munged.seed" \
     --log-file="$work/munged.log" 2>>"$work/munged.log" &
-pids+=($!)
+pids+=($!) daemons+=(munged)
 for _ in $(seq 50); do
     [[ -S $sock ]] && break
     sleep 0.1
@@ -198,13 +201,15 @@ CgroupPlugin=autodetect
 IgnoreSystemd=yes
 EOF
 
-slurmctld -D -i -f "$SLURM_CONF" 2>>"$work/slurmctld.log" &
-pids+=($!)
-slurmd -D -f "$SLURM_CONF" -N "$host" 2>>"$work/slurmd.log" &
-pids+=($!)
+slurmctld -D -i -f "$SLURM_CONF" 2>"$work/slurmctld.stderr" &
+pids+=($!) daemons+=(slurmctld)
+slurmd -D -f "$SLURM_CONF" -N "$host" 2>"$work/slurmd.stderr" &
+pids+=($!) daemons+=(slurmd)
 up=""
 for _ in $(seq 150); do
-    for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null || fail "a daemon (pid $p) exited at start"; done
+    for i in "${!pids[@]}"; do
+        kill -0 "${pids[i]}" 2>/dev/null || fail "${daemons[i]} (pid ${pids[i]}) exited at start"
+    done
     state=$(sinfo -h -N -n "$host" -o %T 2>/dev/null || true)
     if [[ $state == idle ]]; then
         up=yes
@@ -213,7 +218,7 @@ for _ in $(seq 150); do
     sleep 0.2
 done
 [[ -n $up ]] || fail "the node did not come up idle in 30 s (sinfo: ${state:-no answer})"
-say "slurm up (munged, slurmctld, slurmd: pids ${pids[*]}; $cpus CPUs) in $(since "$t0") s, config in $SLURM_CONF"
+say "slurm up (${daemons[*]}: pids ${pids[*]}; $cpus CPUs) in $(since "$t0") s, config in $SLURM_CONF"
 
 # ---- 2. the binary, the grid, the local reference
 bin=${PSPS_BIN:-${CARGO_TARGET_DIR:-$repo/target}/release/psps}
