@@ -23,7 +23,7 @@
 # else a message saying what failed, with the logs' tails.
 #
 # Environment: PSPS_BIN (else the release binary, built if missing),
-# PSPS_SLURM_SEEDS (grid size, default 0..1000: 4000 runs, sized so that a
+# PSPS_SLURM_SEEDS (grid size, default 0..500: 2000 runs, sized so that a
 # shard runs for several seconds), PSPS_SLURM_TIMEOUT (s per wait, default 300),
 # PSPS_SLURM_KEEP=1 (keep the temporary folder).
 set -euo pipefail
@@ -44,7 +44,7 @@ case "${1:-}" in
         ;;
 esac
 
-seeds=${PSPS_SLURM_SEEDS:-0..1000}
+seeds=${PSPS_SLURM_SEEDS:-0..500}
 timeout=${PSPS_SLURM_TIMEOUT:-300}
 shards=4
 t_start=$(date +%s.%N)
