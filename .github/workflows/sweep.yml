@@ -27,8 +27,8 @@ jobs:
       matrix:
         shard: [1, 2, 3, 4]
     steps:
-      - uses: actions/checkout@v4
-      - uses: actions/cache@v4
+      - uses: actions/checkout@v5
+      - uses: actions/cache@v5
         with:
           path: |
             ~/.cargo/registry
@@ -41,7 +41,7 @@ jobs:
         run: |
           ./target/release/psps sweep --grid "${{ inputs.grid }}" \
             --shard ${{ matrix.shard }}/${{ env.SHARDS }} --out out/shard-${{ matrix.shard }}
-      - uses: actions/upload-artifact@v4
+      - uses: actions/upload-artifact@v6
         with:
           name: shard-${{ matrix.shard }}
           path: out/shard-${{ matrix.shard }}
@@ -50,8 +50,8 @@ jobs:
     needs: shard
     runs-on: ubuntu-latest
     steps:
-      - uses: actions/checkout@v4
-      - uses: actions/cache@v4
+      - uses: actions/checkout@v5
+      - uses: actions/cache@v5
         with:
           path: |
             ~/.cargo/registry
@@ -60,12 +60,12 @@ jobs:
           key: psps-${{ runner.os }}-${{ hashFiles('Cargo.lock') }}
       - name: build
         run: cargo build --release --bin psps
-      - uses: actions/download-artifact@v4
+      - uses: actions/download-artifact@v7
         with:
           path: out/shards
       - name: merge
         run: ./target/release/psps merge out/shards/shard-* --out out/merged
-      - uses: actions/upload-artifact@v4
+      - uses: actions/upload-artifact@v6
         with:
           name: merged
           path: out/merged
