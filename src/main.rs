@@ -1,30 +1,14 @@
-//! `psps`: the PSPS test bench's command line.
-//!
-//! Commands: `run` (the search on a scene with its oracle), `smooth` (the
-//! inner step alone), `judge` (one verdict), `demo-2d` (draw a 2D
-//! demonstration). Exit codes: see [`exit`] (0 ok, 1 failure verdict,
-//! 2 bad input, 3 internal error).
-
-mod bridge;
-mod compare;
-mod demo_cmd;
-mod eval_cmd;
-mod exit;
-mod figures;
-mod figures_rice;
-mod judge_cmd;
-mod precheck_cmd;
-#[cfg(feature = "rerun")]
-mod rrd;
-mod run;
-mod run_rice;
-mod scene;
-mod smooth_cmd;
-mod sweep;
+//! `psps`: the PSPS test bench's command line, a thin layer over the
+//! `psps_bench` library: it parses the flags and dispatches to each
+//! command's `execute`. Exit codes: see `psps_bench::exit` (0 ok, 1 failure
+//! verdict, 2 bad input, 3 internal error).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use psps_bench::{
+    bridge, compare, demo_cmd, eval_cmd, exit, judge_cmd, precheck_cmd, run, smooth_cmd, sweep,
+};
 
 /// Physics-simulation test bench for Parameterized Similar Path Search (PSPS).
 ///
