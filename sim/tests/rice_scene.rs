@@ -23,11 +23,30 @@ fn shipped_scene_parses_with_at_least_1500_grains() {
     assert_eq!(cfg.kind, "rice-serving");
     assert!(cfg.particles.count >= 1500);
     assert!(cfg.food_presets.contains_key("rice") && cfg.food_presets.contains_key("candy"));
-    // independent mass: 1500 spheres of 4 mm at 1150 kg/m^3
-    let g = 4.0 / 3.0 * std::f64::consts::PI * 0.004f64.powi(3) * 1150.0 * 1000.0;
-    if cfg.food == "rice" && cfg.food().radius == 0.004 && cfg.food().density == 1150.0 {
-        assert!((cfg.total_mass_g() - cfg.particles.count as f64 * g).abs() < 1e-9);
-    }
+}
+
+/// The pile's mass, for whichever preset the shipped scene selects, against the count, radius and
+/// density read from the raw TOML (not through `SceneConfig`): spheres of `4/3 pi r^3 rho`.
+#[test]
+fn shipped_scene_mass_is_count_times_sphere_mass() {
+    let cfg = SceneConfig::from_file(&scene_path()).unwrap();
+    let raw: toml::Table = text().parse().unwrap();
+    let food = raw["food"].as_str().unwrap();
+    let preset = &raw["food_presets"][food];
+    let num = |v: &toml::Value| {
+        v.as_float()
+            .or_else(|| v.as_integer().map(|i| i as f64))
+            .unwrap()
+    };
+    let (r, rho) = (num(&preset["radius"]), num(&preset["density"]));
+    let count = raw["particles"]["count"].as_integer().unwrap() as f64;
+    let grain_g = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * rho * 1000.0;
+    let expected = count * grain_g;
+    assert!(
+        (cfg.total_mass_g() - expected).abs() <= 1e-9 * expected,
+        "{} g from SceneConfig, {expected} g from {count} grains of r = {r} m at {rho} kg/m^3",
+        cfg.total_mass_g()
+    );
 }
 
 #[test]
