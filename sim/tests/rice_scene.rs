@@ -103,3 +103,21 @@ fn bowl_off_the_table_is_rejected() {
         other => panic!("{other}"),
     }
 }
+
+/// Issue 12: a scene whose bowls overlap is refused, naming the target's centre (both still stand
+/// on the table, so only the overlap check can catch it).
+#[test]
+fn overlapping_bowls_are_rejected() {
+    let t = text().replace("center = [0.34, 0.0]", "center = [0.36, 0.12]");
+    let e = parse(&t).unwrap_err();
+    match &e {
+        SceneError::Invalid { field, message, .. } => {
+            assert_eq!(field, "target.center");
+            assert!(
+                message.contains("overlaps the source container"),
+                "{message}"
+            );
+        }
+        other => panic!("{other}"),
+    }
+}

@@ -197,6 +197,15 @@ pub struct BowlConfig {
     pub color: [u8; 3],
 }
 
+impl BowlConfig {
+    /// The radius of a circle around the bowl's outside (m): the inner polygon's corner radius plus
+    /// the wall. What must fit on the table and clear the other bowl.
+    pub fn outer_radius(&self) -> f64 {
+        self.inner_diameter / 2.0 / (std::f64::consts::PI / self.sides as f64).cos()
+            + self.wall_thickness
+    }
+}
+
 /// The spoon, in the `spoon_mount` frame: the handle along +X from the grip
 /// at the origin, the bowl opening toward +Z when level.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -420,8 +429,7 @@ impl SceneConfig {
                     format!("must be 4..=64, found {}", b.sides),
                 ));
             }
-            let r_out = b.inner_diameter / 2.0 / (std::f64::consts::PI / b.sides as f64).cos()
-                + b.wall_thickness;
+            let r_out = b.outer_radius();
             let on_table = b.center[0] - r_out >= t.x[0]
                 && b.center[0] + r_out <= t.x[1]
                 && b.center[1] - r_out >= t.y[0]
@@ -435,6 +443,19 @@ impl SceneConfig {
                     ),
                 ));
             }
+        }
+        let (src, tgt) = (&self.source, &self.target);
+        let apart = (src.center[0] - tgt.center[0]).hypot(src.center[1] - tgt.center[1]);
+        let needed = src.outer_radius() + tgt.outer_radius();
+        if apart < needed {
+            return Err(bad(
+                "target.center",
+                format!(
+                    "the target bowl at {:?} overlaps the source container at {:?}: their centres are \
+                     {apart:.3} m apart, and their outer radii need {needed:.3} m",
+                    tgt.center, src.center
+                ),
+            ));
         }
         let s = &self.spoon;
         for (f, v) in [
