@@ -10,6 +10,7 @@ mod demo_2d;
 mod eval;
 mod run_feeding2d;
 mod run_rice;
+mod scene_kind;
 mod smooth_cmd;
 mod sweep;
 mod teachers;

@@ -121,3 +121,21 @@ fn overlapping_bowls_are_rejected() {
         other => panic!("{other}"),
     }
 }
+
+/// Issue 12: a feeding-2d scene given where a rice-serving one is needed (precheck, eval) says so,
+/// instead of failing on the first field the rice-serving schema does not know.
+#[test]
+fn a_2d_scene_says_it_needs_rice_serving() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/feeding-2d.toml");
+    let e = SceneConfig::from_file(&path).unwrap_err();
+    match &e {
+        SceneError::Invalid { field, message, .. } => {
+            assert_eq!(field, "kind");
+            assert!(
+                message.contains("`feeding-2d` scene") && message.contains("rice-serving"),
+                "{message}"
+            );
+        }
+        other => panic!("{other}"),
+    }
+}

@@ -294,6 +294,22 @@ pub struct BoundsConfig {
 impl SceneConfig {
     /// Parses a scene from TOML text; `file` labels errors.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, SceneError> {
+        // Another kind of scene (feeding-2d) would otherwise fail on its first unknown field, which
+        // says nothing of the real mistake.
+        if let Ok(table) = text.parse::<toml::Table>() {
+            if let Some(kind) = table.get("kind").and_then(|k| k.as_str()) {
+                if kind != "rice-serving" {
+                    return Err(SceneError::Invalid {
+                        file: file.to_path_buf(),
+                        field: "kind".into(),
+                        message: format!(
+                            "this is a `{kind}` scene; this needs a rice-serving scene \
+                             (kind = \"rice-serving\", e.g. --scene rice-serving)"
+                        ),
+                    });
+                }
+            }
+        }
         let cfg: SceneConfig = toml::from_str(text).map_err(|e| SceneError::Parse {
             file: file.to_path_buf(),
             message: e.to_string(),
