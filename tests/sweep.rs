@@ -125,6 +125,8 @@ fn a_killed_sweep_loses_and_duplicates_nothing() {
     }
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
+    // The dead sweep's lock file stays, its lock does not: the resume below must run.
+    assert!(out.join("sweep.lock").is_file());
     let before = rows(&out);
     assert!(
         !before.is_empty() && before.len() < want.len(),
@@ -272,4 +274,58 @@ fn bad_sweeps_exit_2_and_keep_what_is_written() {
         ],
     );
     assert_bad_input(&o, &["--growth"]);
+}
+
+/// Issue 12: two sweeps into one folder both exited 0 and wrote hundreds of
+/// duplicated rows. The folder is held by an OS lock: of two sweeps started
+/// at the same moment one runs, the other exits 2 at once naming the folder,
+/// and every run id appears once.
+#[test]
+fn two_sweeps_into_one_folder_one_is_refused_at_once() {
+    let d = tmp();
+    let out = d.path().join("shared");
+    // Long enough (seconds at one job) that the loser's start falls inside the winner's run.
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_psps"))
+            .arg("sweep")
+            .arg("--out")
+            .arg(&out)
+            .args(["--scene", "feeding-2d", "--delta0", "4,8", "--seeds", "0..300"])
+            .args(["--jobs", "1"])
+            .current_dir(d.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(), spawn());
+    let started = Instant::now();
+    let results: Vec<(i32, String, Duration)> = [a, b]
+        .into_iter()
+        .map(|c| {
+            let o = c.wait_with_output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr).into_owned();
+            (o.status.code().unwrap_or(-1), err, started.elapsed())
+        })
+        .collect();
+    let refused: Vec<_> = results.iter().filter(|r| r.0 == 2).collect();
+    let ran: Vec<_> = results.iter().filter(|r| r.0 == 0).collect();
+    assert_eq!(
+        (refused.len(), ran.len()),
+        (1, 1),
+        "one refused, one ran: {results:?}"
+    );
+    let (_, err, _) = refused[0];
+    assert!(
+        err.contains(out.to_str().unwrap()) && err.contains("another sweep"),
+        "the refusal names the folder: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        !err.contains("runs/min"),
+        "the refused sweep ran nothing: {err}"
+    );
+    let rows = rows(&out); // asserts that no id repeats
+    assert_eq!(rows.len(), 2 * 300, "every run exactly once");
+    assert!(out.join("sweep.lock").is_file());
 }

@@ -3,6 +3,12 @@
 //! and `timings.jsonl` (wall times, kept apart so that `runs.jsonl` rows are
 //! byte-identical whatever `--jobs` or the machine).
 //!
+//! Exclusive use: while a sweep runs, it holds an OS lock (`flock` on Unix,
+//! `LockFileEx` on Windows) on `sweep.lock` in the folder; a second sweep
+//! into the same folder is refused at once. The OS drops the lock when the
+//! process ends, however it ends (a kill included), so a resumed sweep is
+//! never blocked by a dead one. The file itself stays; only the lock matters.
+//!
 //! Crash safety: a row is written with one `write` call of the whole line and
 //! its newline, on a file opened for appending, and nothing is buffered in the
 //! process. A kill at any moment leaves every finished row intact and at most
@@ -86,6 +92,22 @@ pub enum StoreError {
         /// The error.
         error: std::io::Error,
     },
+    /// `--out` exists and is not a folder, or the folder cannot be made.
+    #[error("--out {dir}: {message}")]
+    OutDir {
+        /// The folder.
+        dir: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Another sweep holds the folder's lock.
+    #[error("--out {dir}: another sweep is writing into this folder (it holds {lock}); wait for it to finish, or use another --out")]
+    Locked {
+        /// The folder.
+        dir: String,
+        /// The lock file.
+        lock: String,
+    },
     /// The folder holds another grid's results.
     #[error("{dir} holds rows from a different grid ({detail}); use another --out, or delete the folder to start over")]
     OtherGrid {
@@ -139,8 +161,42 @@ pub fn read_rows(path: &Path) -> Result<(Vec<RunRow>, u64, u64), StoreError> {
     Ok((rows, complete as u64, (bytes.len() - complete) as u64))
 }
 
+/// The lock file in a sweep folder (see the module's doc).
+pub const LOCK_FILE: &str = "sweep.lock";
+
+/// Makes `dir` if needed and takes its exclusive lock, without waiting: a
+/// folder another sweep holds is [`StoreError::Locked`]; an `--out` that is
+/// a file, or a folder that cannot be made, is [`StoreError::OutDir`].
+fn lock_folder(dir: &Path) -> Result<File, StoreError> {
+    let out_dir = |message: String| StoreError::OutDir {
+        dir: dir.display().to_string(),
+        message,
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(out_dir("exists and is not a folder; give a folder path".into()));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| out_dir(format!("cannot make the folder: {e}")))?;
+    let path = dir.join(LOCK_FILE);
+    let file = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| out_dir(format!("cannot write in the folder ({}): {e}", path.display())))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(StoreError::Locked {
+            dir: dir.display().to_string(),
+            lock: path.display().to_string(),
+        }),
+        Err(std::fs::TryLockError::Error(e)) => Err(io_err(&path)(e)),
+    }
+}
+
 /// An open output folder, ready to append rows from several threads.
 pub struct RunStore {
+    /// Holds the folder's lock for as long as the store lives.
+    _lock: File,
     runs: Mutex<File>,
     timings: Mutex<File>,
     /// The folder.
@@ -161,7 +217,7 @@ impl RunStore {
     /// Opens (or creates) `dir` for `grid`. Refuses a folder of another grid:
     /// its `grid.json` differs, or its rows name runs this grid lacks.
     pub fn open(dir: &Path, grid: &Grid) -> Result<Opened, StoreError> {
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let lock = lock_folder(dir)?;
         let fingerprint = grid.fingerprint();
         let ids: BTreeSet<String> = grid.runs().iter().map(RunSpec::id).collect();
         let grid_path = dir.join("grid.json");
@@ -232,6 +288,7 @@ impl RunStore {
         }
         Ok(Opened {
             store: RunStore {
+                _lock: lock,
                 runs: Mutex::new(runs),
                 timings: Mutex::new(timings),
                 dir: dir.to_path_buf(),
