@@ -28,6 +28,7 @@ pub struct DemoArgs {
 
 /// `psps demo-2d`.
 pub fn execute(args: &DemoArgs) -> Result<u8> {
+    exit::check_output_file("--out", &args.out)?;
     let loc = scene::locate(&args.scene)?;
     let Scene::Feeding2d(s) = scene::load(&loc)? else {
         return Err(bad_input(format!(
@@ -39,7 +40,7 @@ pub fn execute(args: &DemoArgs) -> Result<u8> {
     let seed = args.seed.unwrap_or_else(|| s.generator.seed());
     let demo = feeding2d::generate_demo(&s, seed);
     demo.write_csv(&args.out)
-        .map_err(|e| internal(format!("writing {}", args.out.display()), e))?;
+        .map_err(|e| exit::write_failed("--out", &args.out, e))?;
     let report = s
         .world
         .check_trajectory(&demo)

@@ -41,6 +41,9 @@ pub struct EvalArgs {
 
 /// Runs `psps eval`: exit 0 when the rollout is valid, 1 when it is not (blow-up, grains flying off).
 pub fn execute(args: &EvalArgs) -> Result<u8> {
+    if let Some(p) = &args.rerun {
+        crate::exit::check_output_file("--rerun", p)?;
+    }
     let loc = scene::locate(&args.scene)?;
     let scene = crate::run_rice::load_scene(&loc.path, &args.urdf, &args.physics)?;
     let traj = match &args.traj {
@@ -56,6 +59,17 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
         || "the scene's demo".to_string(),
         |p| p.display().to_string(),
     );
+    // Said, not refused: eval is where one looks at what such a trajectory does.
+    let warnings = match (&args.traj, scene.robot_model()) {
+        (Some(_), Some(model)) => {
+            let limits = crate::bridge::import::model_limits(model, &args.urdf.describe());
+            crate::bridge::export::robot_problems(&traj, &shown, &limits).0
+        }
+        _ => Vec::new(),
+    };
+    for w in &warnings {
+        eprintln!("psps eval: warning: {w}");
+    }
     let settled = scene.settle(0);
     #[cfg(feature = "rerun")]
     let rec = match &args.rerun {
@@ -83,8 +97,11 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
     }
     let s = record.summary();
     if args.json {
-        let text =
-            serde_json::to_string_pretty(&s).map_err(|e| internal("serializing the summary", e))?;
+        let mut json =
+            serde_json::to_value(&s).map_err(|e| internal("serializing the summary", e))?;
+        json["input_warnings"] = serde_json::json!(warnings);
+        let text = serde_json::to_string_pretty(&json)
+            .map_err(|e| internal("serializing the summary", e))?;
         println!("{text}");
     } else {
         println!(

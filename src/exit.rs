@@ -12,6 +12,7 @@
 //! typed input errors listed in [`classify`]; everything else is internal.
 
 use std::fmt;
+use std::path::Path;
 
 use psps_sim::feeding2d::{ChannelsError, SceneError};
 
@@ -69,11 +70,82 @@ pub fn internal(context: impl Into<String>, source: impl Into<anyhow::Error>) ->
     .into()
 }
 
+/// Checks, before any work, that `path` (given by `flag`) can be an output
+/// file: it is not a folder, and its folder exists and is a folder. A
+/// [`BadInput`] naming the flag otherwise.
+pub fn check_output_file(flag: &str, path: &Path) -> anyhow::Result<()> {
+    let shown = path.display();
+    if path.is_dir() {
+        return Err(bad_input(format!(
+            "{flag} {shown}: is a folder; expected a file path"
+        )));
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        let what = if parent.exists() {
+            "is not a folder"
+        } else {
+            "does not exist"
+        };
+        return Err(bad_input(format!(
+            "{flag} {shown}: {} {what}; give a file in an existing folder",
+            parent.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The error for an output file named by `flag` that could not be written:
+/// bad input when the path is at fault (a missing folder, a folder in the
+/// way, no permission, a read-only file system), internal otherwise (a full
+/// disk, a failing device).
+pub fn write_failed(flag: &str, path: &Path, e: impl Into<anyhow::Error>) -> anyhow::Error {
+    use std::io::ErrorKind as K;
+    let e = e.into();
+    let kind = e.chain().find_map(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .map(std::io::Error::kind)
+            .or_else(|| match c.downcast_ref::<psps::TrajectoryError>() {
+                Some(psps::TrajectoryError::Io { error, .. }) => Some(error.kind()),
+                _ => None,
+            })
+    });
+    match kind {
+        Some(
+            K::NotFound
+            | K::PermissionDenied
+            | K::NotADirectory
+            | K::IsADirectory
+            | K::ReadOnlyFilesystem
+            | K::AlreadyExists,
+        ) => bad_input(format!("{flag} {}: cannot write: {e:#}", path.display())),
+        _ => internal(format!("writing {} ({flag})", path.display()), e),
+    }
+}
+
+/// A `--teacher replay:FILE` that cannot answer a query (the file lacks the
+/// candidate, or holds it under other seeds: a file from another scene or
+/// setup): the file is the bad input.
+fn is_replay_miss(cause: &(dyn std::error::Error + 'static)) -> bool {
+    matches!(
+        cause.downcast_ref::<psps::SearchError>(),
+        Some(psps::SearchError::Teacher {
+            teacher,
+            source: psps::TeacherError::Failed(_),
+            ..
+        }) if teacher.starts_with("replay")
+    )
+}
+
 /// The exit code for an error: the first error in the chain (outermost
 /// first) that is one of the known types decides. Bad input: [`BadInput`],
 /// `psps::TrajectoryError` (a demo file), `psps::ConfigError` (a search
 /// parameter), `psps_sim::feeding2d::SceneError` and `psps_sim::rice::SceneError` (a scene file),
-/// `ChannelsError` (a demo the scene cannot use). Internal: [`Internal`] and
+/// `ChannelsError` (a demo the scene cannot use), a replay file that lacks
+/// a candidate asked for. Internal: [`Internal`] and
 /// anything else.
 pub fn classify(err: &anyhow::Error) -> u8 {
     for cause in err.chain() {
@@ -86,6 +158,7 @@ pub fn classify(err: &anyhow::Error) -> u8 {
             || cause.is::<SceneError>()
             || cause.is::<psps_sim::rice::SceneError>()
             || cause.is::<ChannelsError>()
+            || is_replay_miss(cause)
         {
             return BAD_INPUT;
         }
@@ -106,6 +179,12 @@ mod tests {
         assert_eq!(classify(&e), INTERNAL);
         let e = anyhow::anyhow!("something odd");
         assert_eq!(classify(&e), INTERNAL);
+        let missing = std::io::Error::from(std::io::ErrorKind::NotFound);
+        let e = write_failed("--out", Path::new("no/such/x.csv"), missing);
+        assert_eq!(classify(&e), BAD_INPUT);
+        assert!(e.to_string().contains("--out no/such/x.csv"), "{e}");
+        let full = std::io::Error::from(std::io::ErrorKind::StorageFull);
+        assert_eq!(classify(&write_failed("--out", Path::new("x"), full)), INTERNAL);
         let e = anyhow::Error::new(psps::ConfigError::new("growth", "must be > 1"))
             .context("configuring");
         assert_eq!(classify(&e), BAD_INPUT);

@@ -296,7 +296,10 @@ pub fn rerun_target(args: &RunArgs, out: &Path, file_by_default: bool) -> Result
                     "--rerun connect=: expected a URL after `=`, e.g. connect=rerun+http://127.0.0.1:9876/proxy",
                 ))
             }
-            None if v.ends_with(".rrd") => RerunTarget::File(PathBuf::from(v)),
+            None if v.ends_with(".rrd") => {
+                crate::exit::check_output_file("--rerun", Path::new(v))?;
+                RerunTarget::File(PathBuf::from(v))
+            }
             None => {
                 return Err(bad_input(format!(
                     "--rerun: expected `file`, a path ending in .rrd, `connect`, `connect=URL` or `off`, found `{v}`"
@@ -905,7 +908,7 @@ fn execute_feeding2d(
         summary.spline_cost_ratio.map_or("inf".into(), |r| format!("{r:.1}")),
     );
     if let Some(s) = &outcome.stopped {
-        println!("  the teacher stopped early: {s}");
+        println!("  stopped early: {s}");
     }
     println!(
         "  wrote {}/{{summary.json, iterations.csv, learned.csv, fig3.png, fig3.svg}} in {:.2} s",

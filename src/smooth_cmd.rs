@@ -49,12 +49,42 @@ pub fn execute(args: &SmoothArgs) -> Result<u8> {
         ..psps::DistanceConfig::default()
     };
     dcfg.validate().map_err(flag_error)?;
+    exit::check_output_file("--out", &args.out)?;
     let demo = Trajectory::read(&args.demo)?;
+    let demo_costs = [SplineRoughness.cost(&demo), FdRoughness.cost(&demo)];
+    if demo_costs.iter().any(|c| !c.is_finite()) {
+        let peak = demo
+            .channels()
+            .iter()
+            .flatten()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        return Err(bad_input(format!(
+            "{}: the values are too large to smooth in double precision (largest |value| {peak:e}; \
+             the roughness overflows to {:e}): rescale the channels",
+            args.demo.display(),
+            demo_costs[1]
+        )));
+    }
     let w = psps::weights(demo.times(), &dcfg);
     let (cand, sm) = psps::candidate(&demo, args.delta, &w, args.smoother.into())
         .map_err(|e| internal(format!("smoothing {}", args.demo.display()), e))?;
+    if let Some(miss) = sm.budget_miss(psps::budget(args.delta, demo.len())) {
+        eprintln!("psps smooth: warning: {miss}");
+    }
+    let cand_costs = [SplineRoughness.cost(&cand), FdRoughness.cost(&cand)];
+    if !sm.distance.is_finite() || cand_costs.iter().any(|c| !c.is_finite()) {
+        return Err(internal(
+            format!("smoothing {}", args.demo.display()),
+            anyhow::anyhow!(
+                "the result is not finite (D = {}, roughness {:e}, fd roughness {:e}); nothing written",
+                sm.distance,
+                cand_costs[0],
+                cand_costs[1]
+            ),
+        ));
+    }
     cand.write_csv(&args.out)
-        .map_err(|e| internal(format!("writing {}", args.out.display()), e))?;
+        .map_err(|e| exit::write_failed("--out", &args.out, e))?;
     println!(
         "{}: {} waypoints x {} channels, delta = {} -> D = {:.6e} (budget {:.6e}, {}), lambda = {:.6e}, {} evaluations",
         args.demo.display(),
@@ -69,10 +99,7 @@ pub fn execute(args: &SmoothArgs) -> Result<u8> {
     );
     println!(
         "  spline roughness {:.6e} -> {:.6e}, fd roughness {:.6e} -> {:.6e}; wrote {}",
-        SplineRoughness.cost(&demo),
-        SplineRoughness.cost(&cand),
-        FdRoughness.cost(&demo),
-        FdRoughness.cost(&cand),
+        demo_costs[0], cand_costs[0], demo_costs[1], cand_costs[1],
         args.out.display()
     );
     Ok(exit::OK)

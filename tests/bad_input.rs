@@ -312,3 +312,153 @@ fn a_trajectory_with_an_unknown_joint_names_the_file_and_channel() {
     let o = psps(dir.path(), &["eval", "--traj", p.to_str().unwrap()]);
     assert_bad_input(&o, &["foo.csv"]);
 }
+
+/// Issue 12: an output path that cannot be used is bad input (exit 2, naming
+/// the flag), found before any work: `--out` a folder (`smooth`, `demo-2d`)
+/// or an existing file (`sweep`), and an `--out` whose folder is missing or
+/// is a file (`smooth`, `demo-2d`, `sweep`).
+#[test]
+fn output_paths_that_cannot_be_written_are_bad_input() {
+    let dir = tmp();
+    let folder = dir.path().join("a-folder");
+    std::fs::create_dir(&folder).unwrap();
+    let file = write(dir.path(), "a-file", "keep me");
+    let under_file = file.join("x.csv");
+    let missing = dir.path().join("no-such-folder/x.csv");
+    let demo = bundled_demo();
+    for out in [&folder, &under_file, &missing] {
+        let o = psps(
+            dir.path(),
+            &[
+                "smooth",
+                "--demo",
+                demo.to_str().unwrap(),
+                "--delta",
+                "2",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert_bad_input(&o, &["--out", out.to_str().unwrap()]);
+        let o = psps(dir.path(), &["demo-2d", "--out", out.to_str().unwrap()]);
+        assert_bad_input(&o, &["--out", out.to_str().unwrap()]);
+    }
+    for out in [&file, &under_file] {
+        let o = psps(
+            dir.path(),
+            &["sweep", "--seeds", "0..2", "--out", out.to_str().unwrap()],
+        );
+        assert_bad_input(&o, &["--out", out.to_str().unwrap()]);
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 0);
+}
+
+/// Issue 12: `--rerun /nonexistent/dir/x.rrd` was an internal error (exit 3)
+/// after the work; it is bad input, found before any physics.
+#[test]
+fn a_rerun_file_in_a_missing_folder_is_bad_input() {
+    let dir = tmp();
+    let rrd = "/nonexistent/dir/x.rrd";
+    let started = std::time::Instant::now();
+    let o = psps(dir.path(), &["eval", "--rerun", rrd]);
+    assert_bad_input(&o, &["--rerun", rrd]);
+    let out = dir.path().join("out");
+    let o = psps(
+        dir.path(),
+        &[
+            "run",
+            "--scene",
+            "rice-serving",
+            "--rerun",
+            rrd,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_bad_input(&o, &["--rerun", rrd]);
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(10),
+        "refused before any physics: {:?}",
+        started.elapsed()
+    );
+}
+
+/// Issue 12: absurd sizes were endless allocations (`sweep --seeds
+/// 0..1000000000` grew past 4.6 GB). They are bad input naming the limit,
+/// at once.
+#[test]
+fn absurd_sizes_are_refused_naming_the_limit() {
+    let dir = tmp();
+    let t = std::time::Instant::now();
+    let out = dir.path().join("s");
+    let o = psps(
+        dir.path(),
+        &[
+            "sweep",
+            "--seeds",
+            "0..1000000000",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_bad_input(&o, &["--seeds", "0..1000000000", "1000000 runs"]);
+    assert!(!out.exists(), "nothing made");
+    let rec = repo().join("tests/fixtures/bridge/ros_joint_states.csv");
+    let o = psps(
+        dir.path(),
+        &[
+            "import",
+            "--input",
+            rec.to_str().unwrap(),
+            "--resample",
+            "100000000",
+            "--out",
+            dir.path().join("d.csv").to_str().unwrap(),
+        ],
+    );
+    assert_bad_input(&o, &["--resample 100000000", "1000000"]);
+    assert!(t.elapsed().as_secs() < 10, "at once: {:?}", t.elapsed());
+}
+
+/// Issue 12: `--iterations` far past the point where the bracket has
+/// collapsed to float precision kept asking the same delta. The search stops
+/// there and says so (stdout and summary.json's `stopped`).
+#[test]
+fn iterations_past_the_float_precision_of_the_bracket_stop_and_say_so() {
+    let dir = tmp();
+    let out = dir.path().join("out");
+    let o = psps(
+        dir.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--iterations",
+            "400",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("double precision"), "{}", o.stdout);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+            .unwrap();
+    let asked = s["deltas"].as_array().unwrap().len();
+    assert!((20..120).contains(&asked), "{asked} queries");
+    let stopped = s["stopped"].as_str().unwrap();
+    assert!(
+        stopped.contains(&format!("after {asked} of 400 queries")),
+        "{stopped}"
+    );
+    let mut d: Vec<f64> = s["deltas"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    d.sort_by(f64::total_cmp);
+    d.dedup();
+    assert_eq!(d.len(), asked, "no delta asked twice");
+}

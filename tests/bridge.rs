@@ -246,27 +246,98 @@ fn malformed_recordings_exit_2_naming_file_line_column() {
     assert_bad_input(&o, &[s(&back), "line 5", "backwards"]);
 }
 
+/// Issue 12: an `--out` (or `--report`) that cannot be written is bad input
+/// (exit 2, naming the flag), checked before anything is read or written.
 #[test]
-fn unwritable_output_is_an_internal_error() {
+fn unwritable_outputs_of_import_and_export_are_bad_input() {
+    let dir = tmp();
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let under_file = blocker.join("demo.csv");
+    let ros = fixture("ros_joint_states.csv");
+    for (flag, out) in [
+        ("--out", "/nonexistent-dir/demo.csv"),
+        ("--out", s(&under_file)),
+        ("--out", s(dir.path())),
+    ] {
+        let o = psps(&["import", "--input", s(&ros), flag, out]);
+        assert_bad_input(&o, &[flag, out]);
+    }
     let o = psps(&[
         "import",
         "--input",
-        s(&fixture("ros_joint_states.csv")),
+        s(&ros),
+        "--report",
+        "/nonexistent-dir/r.json",
         "--out",
-        "/nonexistent-dir/demo.csv",
+        s(&dir.path().join("ok.csv")),
     ]);
-    assert_eq!(o.status.code(), Some(3), "stderr:\n{}", stderr(&o));
-    assert!(stderr(&o).contains("/nonexistent-dir/demo.csv"));
+    assert_bad_input(&o, &["--report", "/nonexistent-dir/r.json"]);
+    assert!(!dir.path().join("ok.csv").exists(), "nothing written");
+    let (csv, _) = write_traj(dir.path());
+    for format in ["naoqi-python", "naoqi-json", "csv"] {
+        for out in ["/nonexistent-dir/play.py", s(&under_file)] {
+            let o = psps(&["export", "--traj", s(&csv), "--format", format, "--out", out]);
+            assert_bad_input(&o, &["--out", out]);
+        }
+    }
+}
+
+/// Issue 12: `export` wrote 1e300 rad or degree values into a robot script.
+/// It now checks units and joint limits against the URDF, as `import` does,
+/// and refuses (exit 2, naming the joint, the value and the limit) without
+/// writing anything.
+#[test]
+fn export_refuses_degrees_and_values_past_the_joint_limits() {
+    let dir = tmp();
+    let urdf = dir.path().join("limits.urdf");
+    std::fs::write(&urdf, LIMITS_URDF).unwrap();
+    let (_, good) = write_traj(dir.path());
+    let with_pitch = |name: &str, v: f64| {
+        let mut ch = good.channels().to_vec();
+        ch[0][5] = v;
+        let t = good.with_channels(ch).unwrap();
+        let p = dir.path().join(name);
+        t.write_csv(&p).unwrap();
+        p
+    };
+    let cases = [
+        ("degrees.csv", 90.0, vec!["degrees.csv", "LShoulderPitch", "90", "2 pi"]),
+        ("huge.csv", 1e300, vec!["huge.csv", "LShoulderPitch", "2 pi"]),
+        ("limit.csv", 2.5, vec!["limit.csv", "LShoulderPitch", "2.5", "2.08567", "upper"]),
+    ];
+    for (name, v, needles) in cases {
+        let traj = with_pitch(name, v);
+        for format in ["naoqi-python", "naoqi-json", "csv"] {
+            let out = dir.path().join(format!("{name}.{format}.out"));
+            for urdf_args in [vec![], vec!["--urdf", s(&urdf)]] {
+                let mut args = vec!["export", "--traj", s(&traj), "--format", format];
+                args.extend(urdf_args);
+                args.extend(["--out", s(&out)]);
+                let o = psps(&args);
+                assert_bad_input(&o, &needles);
+                assert!(!out.exists(), "{name} {format}: nothing written");
+            }
+        }
+    }
+    // Within the limits it is written (the bundled URDF and the two-joint one,
+    // which leaves four joints unchecked and says so).
+    let (csv, _) = write_traj(dir.path());
+    let o = psps(&["export", "--traj", s(&csv), "--format", "naoqi-json", "--urdf", s(&urdf)]);
+    ok(&o);
+    assert!(stderr(&o).contains("not checked") && stderr(&o).contains("LHand"), "{}", stderr(&o));
 }
 
 /// A learned-looking trajectory that does not start at t = 0.
 fn write_traj(dir: &Path) -> (PathBuf, Trajectory) {
     let n = 12;
     let times: Vec<f64> = (0..n).map(|i| 0.25 + 0.1 * i as f64).collect();
+    // Inside Pepper's limits (LElbowRoll is negative, LShoulderRoll positive).
     let channels: Vec<Vec<f64>> = (0..6)
         .map(|j| {
+            let sign = if j == 3 { -1.0 } else { 1.0 };
             (0..n)
-                .map(|i| 0.05 * j as f64 + 0.01 * (i as f64).powi(2) / (j as f64 + 1.0))
+                .map(|i| sign * (0.05 * j as f64 + 0.01 * (i as f64).powi(2) / (j as f64 + 1.0)))
                 .collect()
         })
         .collect();
@@ -285,15 +356,18 @@ fn literal_line<T: serde::de::DeserializeOwned>(script: &str, prefix: &str) -> T
     serde_json::from_str(l).unwrap_or_else(|e| panic!("`{prefix}` is not a JSON literal: {e}"))
 }
 
-fn python3() -> Option<&'static str> {
+/// python3, which these tests need to run the generated script: without it
+/// they fail (they used to pass silently, checking nothing).
+fn python3() -> &'static str {
     let found = Command::new("python3")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    if !found {
-        eprintln!("SKIPPED part of the test: python3 not found");
-    }
-    found.then_some("python3")
+    assert!(
+        found,
+        "python3 not found: the export tests run the generated NAOqi script with it; install python3"
+    );
+    "python3"
 }
 
 #[test]
@@ -329,7 +403,8 @@ fn export_naoqi_python_compiles_and_carries_the_csv() {
         assert!(close(t, &want, 1e-12), "{t:?}");
         assert!(t[0] > 0.0 && t.windows(2).all(|w| w[1] > w[0]));
     }
-    if let Some(py) = python3() {
+    {
+        let py = python3();
         let c = Command::new(py)
             .args(["-m", "py_compile", s(&script)])
             .output()
@@ -426,7 +501,7 @@ fn run_with_fake_sdk(py: &str, dir: &Path, script: &Path, with_qi: bool) -> Vec<
 
 #[test]
 fn naoqi_python_script_drives_almotion_with_the_csv_lists() {
-    let Some(py) = python3() else { return };
+    let py = python3();
     let dir = tmp();
     let (csv, traj) = write_traj(dir.path());
     let script = dir.path().join("play.py");
@@ -484,12 +559,12 @@ fn python2() -> Option<&'static str> {
     })
 }
 
+/// Not run by default (most machines have no Python 2): `cargo test --release --test cli
+/// -- --ignored naoqi_python_script_also_runs_on_python2`, which fails without python2.
 #[test]
+#[ignore = "needs python2 (older NAOqi SDKs); run with --ignored"]
 fn naoqi_python_script_also_runs_on_python2() {
-    let Some(py) = python2() else {
-        eprintln!("SKIPPED: python2 not found");
-        return;
-    };
+    let py = python2().expect("python2 or python2.7 on PATH");
     let dir = tmp();
     let (csv, _) = write_traj(dir.path());
     let script = dir.path().join("play.py");

@@ -104,4 +104,54 @@ fn physics_overrides_equal_editing_the_scene() {
         let o = psps(d.path(), &["eval", "--scene", s, bad[0], bad[1]]);
         crate::util::assert_bad_input(&o, &["physics"]);
     }
+    // Issue 12: an absurd rate was an endless rollout; it is refused naming the limit.
+    let t = std::time::Instant::now();
+    let o = psps(d.path(), &["eval", "--scene", s, "--physics-rate", "1e9"]);
+    crate::util::assert_bad_input(&o, &["--physics-rate", "physics.rate_hz", "10000 Hz"]);
+    assert!(t.elapsed().as_secs() < 10, "refused before any physics");
+}
+
+/// Issue 12: `eval` of a trajectory in degrees, or past the joint limits,
+/// says so on stderr and in its JSON (`input_warnings`); it still rolls it
+/// out (eval is where one looks at what such a trajectory does). A
+/// trajectory within the limits has no warnings.
+#[test]
+fn eval_says_when_a_trajectory_is_in_degrees_or_past_the_joint_limits() {
+    let d = tmp();
+    let scene = reduced_scene(d.path(), 200);
+    // A short hold of the demo's first pose (LElbowRoll is -1.4 rad, limits [-1.5621, -0.0087]).
+    let pose = [0.8, 0.7, -0.1, -1.4, 0.3, 0.3];
+    let traj = |name: &str, f: &dyn Fn(usize, f64) -> f64| {
+        let mut text =
+            "t,LShoulderPitch,LShoulderRoll,LElbowYaw,LElbowRoll,LWristYaw,LHand\n".to_string();
+        for i in 0..5 {
+            let row: Vec<String> = pose
+                .iter()
+                .enumerate()
+                .map(|(j, v)| f(j, *v).to_string())
+                .collect();
+            text += &format!("{},{}\n", 0.1 * i as f64, row.join(","));
+        }
+        crate::util::write(d.path(), name, &text)
+    };
+    let eval = |p: &std::path::Path| {
+        let o = psps(
+            d.path(),
+            &["eval", "--scene", scene.to_str().unwrap(), "--traj", p.to_str().unwrap(), "--json"],
+        );
+        assert!(o.code == 0 || o.code == 1, "{}", o.stderr);
+        let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+        let w: Vec<String> = serde_json::from_value(v["input_warnings"].clone()).unwrap();
+        (o.stderr, w)
+    };
+    let (err, w) = eval(&traj("ok.csv", &|_, v| v));
+    assert!(w.is_empty() && !err.contains("warning"), "{w:?} {err}");
+    let deg = traj("deg.csv", &|j, v| if j == 5 { v } else { v.to_degrees() });
+    let (err, w) = eval(&deg);
+    assert!(err.contains("deg.csv") && err.contains("beyond 2 pi"), "{err}");
+    assert!(w.iter().any(|m| m.contains("LShoulderPitch") && m.contains("beyond 2 pi")), "{w:?}");
+    let past = traj("past.csv", &|j, v| if j == 3 { 0.5 } else { v });
+    let (err, w) = eval(&past);
+    assert!(err.contains("LElbowRoll") && err.contains("outside"), "{err}");
+    assert!(w.iter().any(|m| m.contains("LElbowRoll") && m.contains("upper")), "{w:?}");
 }

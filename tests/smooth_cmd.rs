@@ -70,3 +70,60 @@ fn delta_zero_returns_the_demo() {
         }
     }
 }
+
+/// Issue 12: values that overflow double precision gave "NaN roughness"
+/// and exit 0. They are bad input naming the file, and nothing is written.
+#[test]
+fn values_that_overflow_are_refused_naming_the_file() {
+    let dir = tmp();
+    let out = dir.path().join("s.csv");
+    let mut text = "t,x,y\n".to_string();
+    for i in 0..8 {
+        let v = if i % 2 == 0 { 1e200 } else { -1e200 };
+        text += &format!("{i},{v},1\n");
+    }
+    let demo = crate::util::write(dir.path(), "huge.csv", &text);
+    let o = psps(
+        dir.path(),
+        &[
+            "smooth",
+            "--demo",
+            demo.to_str().unwrap(),
+            "--delta",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    crate::util::assert_bad_input(&o, &["huge.csv", "too large", "1e200"]);
+    assert!(!o.stdout.contains("NaN") && !o.stderr.contains("NaN"));
+    assert!(!out.exists(), "nothing written");
+}
+
+/// Issue 12: a CSV saved with a UTF-8 byte order mark (Excel, Notepad) had
+/// its `t` column rejected; the mark is skipped, and the result is the one
+/// of the same file without it.
+#[test]
+fn a_byte_order_mark_in_the_csv_header_is_accepted() {
+    let dir = tmp();
+    let plain = std::fs::read_to_string(bundled_demo()).unwrap();
+    let bom = crate::util::write(dir.path(), "bom.csv", &format!("\u{feff}{plain}"));
+    let run = |demo: &std::path::Path, out: &str| {
+        let out = dir.path().join(out);
+        let o = psps(
+            dir.path(),
+            &[
+                "smooth",
+                "--demo",
+                demo.to_str().unwrap(),
+                "--delta",
+                "5",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        std::fs::read(out).unwrap()
+    };
+    assert_eq!(run(&bom, "a.csv"), run(&bundled_demo(), "b.csv"));
+}

@@ -68,11 +68,10 @@ fn oracle_verdicts_are_recorded_and_replay_reproduces_the_run() {
             c.to_str().unwrap(),
         ],
     );
-    assert_ne!(o.code, 0);
-    assert!(
-        o.stderr.contains("replay") || o.stderr.contains("candidate"),
-        "{}",
-        o.stderr
+    // Issue 12: that is bad input (the file), exit 2, not an internal error.
+    crate::util::assert_bad_input(
+        &o,
+        &["replay", "no recorded verdict for candidate", "iteration 0, delta 7"],
     );
     let o = psps(
         d.path(),
@@ -114,10 +113,40 @@ n 2.5
     );
     let v = std::fs::read_to_string(out.join("verdicts.jsonl")).unwrap();
     assert_eq!(v.lines().count(), 3, "what was answered is recorded");
-    assert!(
-        stderr.contains("delta"),
-        "the prompt shows the delta: {stderr}"
+    // Each candidate is shown with its delta (the paper's schedule from the
+    // scene's delta0 5 px: 5, 10, 20 fails, then 15), its deviation per
+    // channel and its roughness; the typo is named and the question asked again.
+    for (i, delta) in [5, 10, 20, 15].iter().enumerate() {
+        let head = format!("--- iteration {i}: delta = {delta} px ---");
+        assert_eq!(stderr.matches(&head).count(), 1, "{head} in {stderr}");
+    }
+    for line in ["deviation from the demo: RMS per waypoint", "x the demo's"] {
+        assert_eq!(stderr.matches(line).count(), 4, "{line} in {stderr}");
+    }
+    assert_eq!(stderr.matches("success? [y / n").count(), 5, "{stderr}");
+    assert_eq!(stderr.matches("`maybe` is not an answer").count(), 1, "{stderr}");
+    assert!(stderr.contains("-> failure at 2.5 s"), "{stderr}");
+    assert!(stderr.contains("(end of input)"), "{stderr}");
+}
+
+/// Issue 12: a rejected answer was echoed back in full (a pasted file came
+/// back whole). It is cut to a few dozen characters, saying how much was cut.
+#[test]
+fn a_rejected_long_answer_is_echoed_cut_short() {
+    let d = tmp();
+    let out = d.path().join("h");
+    let junk = "z".repeat(100_000);
+    let (_, stderr) = human_run(
+        d.path(),
+        "feeding-2d",
+        &out,
+        &["--iterations", "1"],
+        &format!("{junk}\ny {junk}\nn {junk}\ny\n"),
     );
+    assert_eq!(stderr.matches("more bytes)").count(), 4, "{}", &stderr[..stderr.len().min(3000)]);
+    assert!(stderr.len() < 10_000, "{} bytes of stderr", stderr.len());
+    assert!(stderr.contains(&format!("`{}...", "z".repeat(60))), "the start is shown");
+    assert_eq!(summary(&out)["successes"], serde_json::json!([true]));
 }
 
 /// The 2D human run logs the world, the demo and each candidate to run.rrd

@@ -368,6 +368,19 @@ pub enum Answer {
     Quit,
 }
 
+/// Most characters of a typed answer echoed back in an error message (a
+/// pasted file would otherwise be printed back whole).
+const ECHO_MAX_CHARS: usize = 60;
+
+/// `text` as echoed in a message: at most [`ECHO_MAX_CHARS`] characters, the
+/// rest replaced by how much was cut.
+fn echo(text: &str) -> String {
+    match text.char_indices().nth(ECHO_MAX_CHARS) {
+        None => text.to_string(),
+        Some((i, _)) => format!("{}... ({} more bytes)", &text[..i], text.len() - i),
+    }
+}
+
 /// Parses one answer line for a candidate spanning `[t0, tn]` (s). The error
 /// is the message to show before asking again.
 pub fn parse_answer(line: &str, t0: f64, tn: f64) -> Result<Answer, String> {
@@ -386,8 +399,8 @@ pub fn parse_answer(line: &str, t0: f64, tn: f64) -> Result<Answer, String> {
             } else {
                 Err(format!(
                     "`{}`: a success takes no times (use `n {}` for a failure at those times)",
-                    line.trim(),
-                    rest.join(" ")
+                    echo(line.trim()),
+                    echo(&rest.join(" "))
                 ))
             }
         }
@@ -395,7 +408,7 @@ pub fn parse_answer(line: &str, t0: f64, tn: f64) -> Result<Answer, String> {
             if rest.is_empty() {
                 Ok(Answer::Quit)
             } else {
-                Err(format!("`{}`: `q` takes nothing after it", line.trim()))
+                Err(format!("`{}`: `q` takes nothing after it", echo(line.trim())))
             }
         }
         "n" | "no" => {
@@ -404,11 +417,12 @@ pub fn parse_answer(line: &str, t0: f64, tn: f64) -> Result<Answer, String> {
             let mut times = Vec::with_capacity(rest.len());
             for tok in rest {
                 let t: f64 = tok.parse().ok().filter(|t: &f64| t.is_finite()).ok_or_else(|| {
-                    format!("`{tok}` is not a time: expected a number of seconds")
+                    format!("`{}` is not a time: expected a number of seconds", echo(tok))
                 })?;
                 if t < t0 - eps || t > tn + eps {
                     return Err(format!(
-                        "time {tok} s is outside the trajectory, which runs from {} to {} s",
+                        "time {} s is outside the trajectory, which runs from {} to {} s",
+                        echo(tok),
                         num(t0),
                         num(tn)
                     ));
@@ -420,7 +434,8 @@ pub fn parse_answer(line: &str, t0: f64, tn: f64) -> Result<Answer, String> {
             Ok(Answer::Failure(times))
         }
         other => Err(format!(
-            "`{other}` is not an answer: type y (success), n (failure), n followed by times in s (failure at those times), or q (stop)"
+            "`{}` is not an answer: type y (success), n (failure), n followed by times in s (failure at those times), or q (stop)",
+            echo(other)
         )),
     }
 }

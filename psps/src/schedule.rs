@@ -25,6 +25,12 @@ pub trait Schedule {
     /// A short description with the parameters, for records (e.g.
     /// `paper(delta0=0.1,growth=2,split=0.5)`).
     fn name(&self) -> String;
+    /// Why `next_delta` returned `None`, when that is worth telling the user
+    /// (the search records it in [`crate::SearchOutcome::stopped`]); `None`
+    /// for a stopping rule the user asked for. Default: `None`.
+    fn stop_reason(&self) -> Option<String> {
+        None
+    }
 }
 
 impl<S: Schedule + ?Sized> Schedule for Box<S> {
@@ -39,6 +45,9 @@ impl<S: Schedule + ?Sized> Schedule for Box<S> {
     }
     fn name(&self) -> String {
         (**self).name()
+    }
+    fn stop_reason(&self) -> Option<String> {
+        (**self).stop_reason()
     }
 }
 
@@ -125,8 +134,23 @@ impl PaperSchedule {
     }
 }
 
+impl PaperSchedule {
+    /// Whether the next delta would repeat one already asked: the bracket
+    /// has no double strictly inside it at the split any more (about 52
+    /// bisections after the first failure), or growth overflowed.
+    fn exhausted(&self) -> bool {
+        match self.hi {
+            Some(hi) => !(self.next > self.lo && self.next < hi),
+            None => !self.next.is_finite(),
+        }
+    }
+}
+
 impl Schedule for PaperSchedule {
     fn next_delta(&mut self) -> Option<f64> {
+        if self.exhausted() {
+            return None;
+        }
         if let (Some(w), Some(hi)) = (self.stop_width, self.hi) {
             if hi - self.lo < w {
                 return None;
@@ -149,6 +173,22 @@ impl Schedule for PaperSchedule {
 
     fn bracket(&self) -> (f64, Option<f64>) {
         (self.lo, self.hi)
+    }
+
+    fn stop_reason(&self) -> Option<String> {
+        if !self.exhausted() {
+            return None;
+        }
+        Some(match self.hi {
+            Some(hi) => format!(
+                "the bracket [{}, {hi}] cannot be split any further in double precision; more iterations would repeat a delta",
+                self.lo
+            ),
+            None => format!(
+                "delta grew past the largest double (last success {}) with no failure",
+                self.lo
+            ),
+        })
     }
 
     fn name(&self) -> String {

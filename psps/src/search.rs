@@ -146,6 +146,11 @@ pub struct IterationRecord {
     pub budget: f64,
     /// The smoother's multiplier (0 = the demo; infinite = the straight line).
     pub lambda: f64,
+    /// Set when the inner step missed its budget ([`Smoothed::budget_miss`]:
+    /// |D - budget| / budget above 1e-9, or the breakdown fallback to the
+    /// demo); absent from the JSON when the budget was met.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub budget_miss: Option<String>,
     /// The teacher's verdict.
     pub verdict: Verdict,
     /// The schedule's bracket after this verdict.
@@ -167,7 +172,9 @@ pub struct SearchOutcome {
     pub demo_cost: f64,
     /// The demo's finite-difference roughness (unit²/s⁴).
     pub demo_fd_cost: f64,
-    /// `Some(reason)` if the teacher stopped answering before the end.
+    /// `Some(reason)` if the search ended before its `iterations`: the
+    /// teacher stopped answering, or the schedule could not go on
+    /// ([`Schedule::stop_reason`], e.g. a bracket collapsed to float precision).
     pub stopped: Option<String>,
 }
 
@@ -271,6 +278,12 @@ fn run(
     let mut stopped = None;
     for iteration in 0..config.iterations {
         let Some(delta) = schedule.next_delta() else {
+            stopped = schedule.stop_reason().map(|r| {
+                format!(
+                    "the schedule stopped after {iteration} of {} queries: {r}",
+                    config.iterations
+                )
+            });
             break;
         };
         if !(delta.is_finite() && delta >= 0.0) {
@@ -320,6 +333,7 @@ fn run(
             fd_cost,
             budget: distance::budget(delta, demo.len()),
             lambda: sm.lambda,
+            budget_miss: sm.budget_miss(distance::budget(delta, demo.len())),
             verdict,
             bracket: schedule.bracket(),
         };
@@ -456,6 +470,51 @@ mod tests {
         assert!(out.stopped.is_none());
         // No feedback: the weights never change.
         assert!(seen.iter().all(|w| w == &seen[0]));
+    }
+
+    /// Issue 12: `--iterations` far past the point where the bracket has
+    /// collapsed to float precision asked the same delta again and again
+    /// (one rollout each on rice-serving). The search stops there and says so.
+    #[test]
+    fn a_bracket_collapsed_to_float_precision_stops_the_search_and_says_so() {
+        let d = demo();
+        let mut sched = PaperSchedule::paper(0.1).unwrap();
+        let mut teacher = Threshold {
+            at: 0.15625 + 1e-3,
+            failure_time: None,
+            stop_after: None,
+            calls: 0,
+        };
+        let mut seen = Vec::new();
+        let cfg = SearchConfig {
+            iterations: 500,
+            ..SearchConfig::default()
+        };
+        let out = run(
+            &d,
+            &cfg,
+            &mut sched,
+            &mut teacher,
+            &mut |_| {},
+            &mut |delta, w| shift(&d, &mut seen, delta, w),
+            &|t| (t.channel(0)[0], 1.0),
+        )
+        .unwrap();
+        let n = out.history.len();
+        // Bisection halves a bracket of width 0.05 down to one ulp of 0.157: about 50 steps.
+        assert!((40..70).contains(&n), "{n} queries");
+        assert_eq!(teacher.calls, n, "no query after the collapse");
+        let mut deltas: Vec<f64> = out.history.iter().map(|r| r.delta).collect();
+        deltas.sort_by(f64::total_cmp);
+        deltas.dedup();
+        assert_eq!(deltas.len(), n, "every delta asked once");
+        let (lo, hi) = (out.bracket.0, out.bracket.1.unwrap());
+        assert_eq!(lo.next_up(), hi, "the bracket is one ulp wide");
+        let why = out.stopped.expect("the stop is said");
+        assert!(
+            why.contains(&format!("after {n} of 500 queries")) && why.contains("double precision"),
+            "{why}"
+        );
     }
 
     #[test]

@@ -68,6 +68,10 @@ use crate::banded::PentaLdl;
 /// rounding in the returned channels stays well inside it).
 pub const BUDGET_RTOL: f64 = 1e-11;
 
+/// The relative miss of `D = budget` that [`smooth`] promises not to exceed
+/// while the constraint is active; [`Smoothed::budget_miss`] reports worse.
+pub const BUDGET_GUARANTEE: f64 = 1e-9;
+
 /// Smallest number of waypoints the smoothers accept.
 pub const MIN_POINTS: usize = 4;
 
@@ -118,6 +122,33 @@ pub struct Smoothed {
     /// Number of evaluations of D(lambda) the root finder used (one banded
     /// factorization each; 0 for the two limits).
     pub evaluations: usize,
+}
+
+impl Smoothed {
+    /// `Some(what happened)` when this result misses `D = budget` (unit²) by
+    /// more than [`BUDGET_GUARANTEE`] relative: the numerical-breakdown
+    /// fallback that returns the data itself (D = 0), or a root finder that
+    /// stagnated short of the budget. `None` when the budget is met, and when
+    /// the constraint is inactive (the straight line is inside the budget).
+    pub fn budget_miss(&self, budget: f64) -> Option<String> {
+        if !self.active || budget <= 0.0 {
+            return None;
+        }
+        let rel = (self.distance - budget).abs() / budget;
+        if rel <= BUDGET_GUARANTEE {
+            return None;
+        }
+        Some(if self.lambda == 0.0 && self.distance == 0.0 {
+            format!(
+                "the smoother broke down and fell back to the demo itself (D = 0, budget {budget:e})"
+            )
+        } else {
+            format!(
+                "D = {:e} misses the budget {budget:e} by {rel:.3e} relative (promised: {BUDGET_GUARANTEE:e}; lambda {:e})",
+                self.distance, self.lambda
+            )
+        })
+    }
 }
 
 /// Smooths all channels `y` (each of length n, sampled at times `t` in s) with
@@ -957,6 +988,31 @@ impl CubicSpline {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 12: the smoother reports when it misses its budget.
+    #[test]
+    fn budget_misses_are_reported_and_met_budgets_are_not() {
+        let r = |distance: f64, lambda: f64, active: bool| Smoothed {
+            channels: Vec::new(),
+            lambda,
+            distance,
+            active,
+            evaluations: 3,
+        };
+        assert_eq!(r(2.0 * (1.0 + 5e-10), 1.0, true).budget_miss(2.0), None);
+        assert_eq!(r(1.0, f64::INFINITY, false).budget_miss(2.0), None, "the line");
+        assert_eq!(r(0.0, 0.0, true).budget_miss(0.0), None, "a zero budget is the data");
+        let m = r(2.0 * (1.0 - 1e-3), 1e11, true).budget_miss(2.0).unwrap();
+        assert!(m.contains("misses the budget 2e0") && m.contains("1.000e-3"), "{m}");
+        let m = r(0.0, 0.0, true).budget_miss(2.0).unwrap();
+        assert!(m.contains("fell back to the demo"), "{m}");
+        // And what `smooth` returns meets its budget on an ordinary demo.
+        let t: Vec<f64> = (0..50).map(|i| i as f64 * 0.1).collect();
+        let y = vec![t.iter().map(|x| (3.0 * x).sin() + 0.1 * (17.0 * x).cos()).collect::<Vec<_>>()];
+        let s = smooth(&t, &y, &vec![1.0; 50], 0.3, SmootherKind::Spline).unwrap();
+        assert!(s.active);
+        assert_eq!(s.budget_miss(0.3), None, "D = {}", s.distance);
+    }
 
     #[test]
     fn trapezoid_weights_sum_to_duration() {

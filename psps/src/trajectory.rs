@@ -280,6 +280,8 @@ impl Trajectory {
                 source_name: src(),
                 error,
             })?;
+        // A UTF-8 byte order mark (spreadsheet exports) is not part of the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
         let mut lines = text
             .lines()
             .enumerate()

@@ -14,6 +14,7 @@ use std::io::Write;
 
 use psps::Trajectory;
 
+use super::import::{check_limits, limits_of, summarize_violations, JointLimits};
 use super::{bad, cannot_write, BadInput, ExportArgs, ExportFormat};
 
 /// Default time (s) of the first key: one ALMotion cycle (ALMotion runs at 50 Hz).
@@ -282,10 +283,73 @@ if __name__ == "__main__":
     Ok(header + &body)
 }
 
+/// What makes a joint trajectory wrong for the robot, one message each
+/// (empty: none): a value beyond 2 pi (degrees, or not an angle at all; the
+/// hands' opening is 0..1 and checked by its limits), values outside a
+/// joint's URDF limits. Also returns the joints the URDF has no limits for.
+pub fn robot_problems(
+    traj: &Trajectory,
+    source: &str,
+    limits: &JointLimits,
+) -> (Vec<String>, Vec<String>) {
+    let mut problems = Vec::new();
+    for (j, name) in traj.names().iter().enumerate() {
+        let c = traj.channel(j);
+        if let Some(i) = (0..c.len()).find(|&i| c[i].abs() > 2.0 * std::f64::consts::PI) {
+            problems.push(format!(
+                "{source}: `{name}` = {} at t = {} s is beyond 2 pi: not an angle in rad \
+                 (degrees? `psps import --units deg` converts a recording)",
+                c[i],
+                traj.times()[i]
+            ));
+        }
+    }
+    let (violations, unchecked) = check_limits(traj, limits);
+    if !violations.is_empty() {
+        problems.push(format!(
+            "{source}: {} value(s) outside the joint limits: {}",
+            violations.len(),
+            summarize_violations(&violations, limits).join("; ")
+        ));
+    }
+    (problems, unchecked)
+}
+
+/// Refuses ([`robot_problems`]) a trajectory the robot must not be sent;
+/// returns the joints the URDF has no limits for (not checked).
+pub fn check_for_robot(
+    traj: &Trajectory,
+    source: &str,
+    limits: &JointLimits,
+) -> Result<Vec<String>, BadInput> {
+    let (problems, unchecked) = robot_problems(traj, source, limits);
+    if problems.is_empty() {
+        Ok(unchecked)
+    } else {
+        Err(BadInput(format!(
+            "refused, nothing written: {}",
+            problems.join("\n  ")
+        )))
+    }
+}
+
 /// `psps export`: reads `--traj`, writes the chosen format to `--out` or stdout.
 pub fn export(args: &ExportArgs) -> anyhow::Result<()> {
     let source = args.traj.display().to_string();
+    if let Some(p) = &args.out {
+        crate::exit::check_output_file("--out", p)?;
+    }
     let traj = Trajectory::read(&args.traj).map_err(|e| bad(e.to_string()))?;
+    if let Some(limits) = limits_of(args.urdf.as_deref(), "export")? {
+        let unchecked = check_for_robot(&traj, &source, &limits)?;
+        if !unchecked.is_empty() {
+            eprintln!(
+                "psps export: warning: {} has no limits for {}: not checked",
+                limits.source,
+                unchecked.join(", ")
+            );
+        }
+    }
     let mut text = Vec::new();
     match args.format {
         ExportFormat::NaoqiPython => {
@@ -304,7 +368,7 @@ pub fn export(args: &ExportArgs) -> anyhow::Result<()> {
         ExportFormat::Csv => traj.write_csv_to(&mut text)?,
     }
     match &args.out {
-        Some(p) => std::fs::write(p, &text).map_err(|e| cannot_write(p, e))?,
+        Some(p) => std::fs::write(p, &text).map_err(|e| cannot_write("--out", p, e))?,
         None => {
             let mut out = std::io::stdout().lock();
             out.write_all(&text)

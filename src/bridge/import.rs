@@ -25,6 +25,10 @@ const SENSOR_SUFFIX: &str = "/Position/Sensor/Value";
 /// with fewer digits, or converted from degrees, is not a violation.
 const LIMIT_TOLERANCE: f64 = 1e-9;
 
+/// The most waypoints `--resample` makes (the search and the rollouts work
+/// on every one of them; the paper used 91).
+pub const MAX_RESAMPLE: usize = 1_000_000;
+
 /// A CSV file as text fields, with the 1-based line number of each record.
 #[derive(Debug, Clone)]
 struct Table {
@@ -532,56 +536,6 @@ fn lerp_at(t: &[f64], y: &[f64], x: f64) -> f64 {
     y[k] + s * (y[k + 1] - y[k])
 }
 
-/// Second derivatives at the knots of the natural cubic spline through
-/// `(t, y)` (`t` strictly increasing, n >= 2): the tridiagonal system
-/// `h_{k-1} M_{k-1} + 2 (h_{k-1} + h_k) M_k + h_k M_{k+1} = 6 (d_k - d_{k-1})`,
-/// `M_0 = M_{n-1} = 0`, solved by the Thomas algorithm.
-fn natural_second_derivatives(t: &[f64], y: &[f64]) -> Vec<f64> {
-    let n = t.len();
-    let mut m = vec![0.0; n];
-    if n < 3 {
-        return m;
-    }
-    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    let d: Vec<f64> = (0..n - 1).map(|k| (y[k + 1] - y[k]) / h[k]).collect();
-    // Unknowns M_1..M_{n-2}.
-    let size = n - 2;
-    let mut diag = vec![0.0; size];
-    let mut rhs = vec![0.0; size];
-    for r in 0..size {
-        let k = r + 1;
-        diag[r] = 2.0 * (h[k - 1] + h[k]);
-        rhs[r] = 6.0 * (d[k] - d[k - 1]);
-    }
-    // Forward elimination: sub-diagonal of row r is h[r], super-diagonal h[r + 1].
-    for r in 1..size {
-        let w = h[r] / diag[r - 1];
-        diag[r] -= w * h[r];
-        rhs[r] -= w * rhs[r - 1];
-    }
-    m[size] = rhs[size - 1] / diag[size - 1];
-    for r in (0..size - 1).rev() {
-        m[r + 1] = (rhs[r] - h[r + 1] * m[r + 2]) / diag[r];
-    }
-    m
-}
-
-/// The natural cubic spline through `(t, y)` with second derivatives `m`, at `x` (clamped).
-fn spline_at(t: &[f64], y: &[f64], m: &[f64], x: f64) -> f64 {
-    let n = t.len();
-    if x <= t[0] {
-        return y[0];
-    }
-    if x >= t[n - 1] {
-        return y[n - 1];
-    }
-    let k = t.partition_point(|&ti| ti <= x) - 1;
-    let h = t[k + 1] - t[k];
-    let a = (t[k + 1] - x) / h;
-    let b = (x - t[k]) / h;
-    a * y[k] + b * y[k + 1] + ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * h * h / 6.0
-}
-
 /// `n` times uniformly spaced over `[0, duration]` (s), the last exactly `duration`.
 fn uniform_times(duration: f64, n: usize) -> Vec<f64> {
     (0..n)
@@ -611,8 +565,8 @@ fn resample(
         .map(|y| match interp {
             Interp::Linear => new_t.iter().map(|&x| lerp_at(times, y, x)).collect(),
             Interp::Cubic => {
-                let m = natural_second_derivatives(times, y);
-                new_t.iter().map(|&x| spline_at(times, y, &m, x)).collect()
+                let spline = psps::CubicSpline::natural(times, y);
+                new_t.iter().map(|&x| spline.eval(x)).collect()
             }
         })
         .collect();
@@ -729,6 +683,11 @@ pub fn import_text(
                 "--resample {n}: at least {MIN_WAYPOINTS} waypoints are needed"
             )));
         }
+        if n > MAX_RESAMPLE {
+            return Err(BadInput(format!(
+                "--resample {n}: at most {MAX_RESAMPLE} waypoints (an hour at over 250 Hz)"
+            )));
+        }
     }
     if let Some(th) = opts.trim_still {
         if !(th.is_finite() && th >= 0.0) {
@@ -842,7 +801,11 @@ pub fn import_text(
                 unchecked.join(", ")
             ));
         }
-        messages.extend(summarize_violations(&violations, l));
+        messages.extend(
+            summarize_violations(&violations, l)
+                .into_iter()
+                .map(|m| format!("warning: {m}")),
+        );
     }
     let report = ImportReport {
         input: source.to_string(),
@@ -896,8 +859,8 @@ pub fn check_limits(traj: &Trajectory, limits: &JointLimits) -> (Vec<LimitViolat
     (out, unchecked)
 }
 
-/// One stderr line per joint with violations: how many, the worst, when.
-fn summarize_violations(v: &[LimitViolation], limits: &JointLimits) -> Vec<String> {
+/// One line per joint with violations: how many, the worst, when.
+pub(super) fn summarize_violations(v: &[LimitViolation], limits: &JointLimits) -> Vec<String> {
     let mut by_joint: Vec<(&str, Vec<&LimitViolation>)> = Vec::new();
     for x in v {
         match by_joint.iter_mut().find(|(j, _)| *j == x.joint) {
@@ -914,7 +877,7 @@ fn summarize_violations(v: &[LimitViolation], limits: &JointLimits) -> Vec<Strin
                 .expect("non-empty");
             let (lo, hi) = limits.limits[joint];
             format!(
-                "warning: `{joint}` is outside the URDF limits [{lo}, {hi}] rad ({}) at {} waypoint(s), \
+                "`{joint}` is outside the URDF limits [{lo}, {hi}] rad ({}) at {} waypoint(s), \
                  first at t = {:.3} s; worst {:.6} at t = {:.3} s ({} limit {})",
                 limits.source,
                 list.len(),
@@ -939,53 +902,74 @@ fn default_urdf() -> Option<PathBuf> {
     built.is_file().then_some(built)
 }
 
+/// The limits of `--urdf`, else of the bundled Pepper URDF; `None` (said
+/// on stderr, prefixed `psps CMD:`) when there is neither.
+pub(super) fn limits_of(urdf: Option<&Path>, cmd: &str) -> Result<Option<JointLimits>, BadInput> {
+    let path = match urdf {
+        Some(p) => Some(p.to_path_buf()),
+        None => {
+            let d = default_urdf();
+            if d.is_none() {
+                eprintln!(
+                    "psps {cmd}: no --urdf and no assets/pepper/pepper.urdf: joint limits not checked"
+                );
+            }
+            d
+        }
+    };
+    path.as_deref().map(load_limits).transpose()
+}
+
 /// The position limits of a URDF file's revolute and prismatic joints (rad or m).
 pub fn load_limits(path: &Path) -> Result<JointLimits, BadInput> {
-    use psps_sim::robot::{JointKind, RobotModel};
-    let model = RobotModel::from_urdf_file(path).map_err(|e| BadInput(e.to_string()))?;
+    let model = psps_sim::robot::RobotModel::from_urdf_file(path)
+        .map_err(|e| BadInput(e.to_string()))?;
+    Ok(model_limits(&model, &path.display().to_string()))
+}
+
+/// The position limits of a robot model's revolute and prismatic joints;
+/// `source` names the URDF in messages.
+pub fn model_limits(model: &psps_sim::robot::RobotModel, source: &str) -> JointLimits {
+    use psps_sim::robot::JointKind;
     let limits = model
         .joints()
         .iter()
         .filter(|j| matches!(j.kind, JointKind::Revolute | JointKind::Prismatic))
         .map(|j| (j.name.clone(), (j.lower, j.upper)))
         .collect();
-    Ok(JointLimits {
-        source: path.display().to_string(),
+    JointLimits {
+        source: source.to_string(),
         limits,
-    })
+    }
 }
 
 /// `psps import`: reads `--input`, writes `--out` (and `--report`), says what
 /// it did on stderr. Bad input is a [`BadInput`] (exit 2).
 pub fn import(args: &ImportArgs) -> anyhow::Result<()> {
     let source = args.input.display().to_string();
+    crate::exit::check_output_file("--out", &args.out)?;
+    if let Some(r) = &args.report {
+        crate::exit::check_output_file("--report", r)?;
+    }
     let text = std::fs::read_to_string(&args.input)
         .map_err(|e| BadInput(format!("{source}: cannot read: {e}")))?;
-    let urdf = match &args.urdf {
-        Some(p) => Some(p.clone()),
-        None => {
-            let d = default_urdf();
-            if d.is_none() {
-                eprintln!("psps import: no --urdf and no assets/pepper/pepper.urdf: joint limits not checked");
-            }
-            d
-        }
-    };
-    let limits = urdf.as_deref().map(load_limits).transpose()?;
+    let limits = limits_of(args.urdf.as_deref(), "import")?;
     let (traj, report) = import_text(&text, &source, &ImportOptions::from(args), limits.as_ref())?;
     for m in &report.messages {
         eprintln!("psps import: {m}");
     }
     let out = args.out.display().to_string();
     if args.out.extension().is_some_and(|e| e == "json") {
-        std::fs::write(&args.out, traj.to_json_string()).map_err(|e| cannot_write(&args.out, e))?;
+        std::fs::write(&args.out, traj.to_json_string())
+            .map_err(|e| cannot_write("--out", &args.out, e))?;
     } else {
         traj.write_csv(&args.out)
-            .map_err(|e| cannot_write(&args.out, e))?;
+            .map_err(|e| cannot_write("--out", &args.out, e))?;
     }
     if let Some(r) = &args.report {
-        let json = serde_json::to_string_pretty(&report).map_err(|e| cannot_write(r, e))?;
-        std::fs::write(r, json + "\n").map_err(|e| cannot_write(r, e))?;
+        let json = serde_json::to_string_pretty(&report)
+            .map_err(|e| crate::exit::internal("serializing the import report", e))?;
+        std::fs::write(r, json + "\n").map_err(|e| cannot_write("--report", r, e))?;
     }
     eprintln!(
         "psps import: wrote {out}: {} waypoints x {} joints over {:.3} s (from {} samples, format {}){}",
@@ -1029,22 +1013,19 @@ mod tests {
     }
 
     #[test]
-    fn natural_spline_matches_hand_computed_values() {
+    fn cubic_resampling_is_the_natural_spline_through_the_samples() {
         // Through (0,0), (1,1), (2,0): M_1 = 6 (0 - 2 + 0) / 4 = -3, so
         // S(0.5) = -3 * 0.125 / 6 + (1 + 3/6) * 0.5 = 0.6875.
         let t = [0.0, 1.0, 2.0];
         let y = [0.0, 1.0, 0.0];
-        let m = natural_second_derivatives(&t, &y);
-        assert!(close(&m, &[0.0, -3.0, 0.0], 1e-15), "{m:?}");
-        assert!((spline_at(&t, &y, &m, 0.5) - 0.6875).abs() < 1e-15);
-        assert!((spline_at(&t, &y, &m, 1.5) - 0.6875).abs() < 1e-15);
-        assert_eq!(spline_at(&t, &y, &m, 1.0), 1.0);
+        let (_, c) = resample(&t, &[y.to_vec()], 5, Interp::Cubic);
+        assert!(close(&c[0], &[0.0, 0.6875, 1.0, 0.6875, 0.0], 1e-15), "{c:?}");
         // A straight line on uneven knots is reproduced exactly.
         let t = [0.0, 0.3, 1.0, 1.1, 2.5];
         let y: Vec<f64> = t.iter().map(|x| 2.0 * x - 1.0).collect();
-        let m = natural_second_derivatives(&t, &y);
-        for x in [0.1, 0.65, 1.05, 2.0] {
-            assert!((spline_at(&t, &y, &m, x) - (2.0 * x - 1.0)).abs() < 1e-12);
+        let (rt, c) = resample(&t, std::slice::from_ref(&y), 11, Interp::Cubic);
+        for (x, v) in rt.iter().zip(&c[0]) {
+            assert!((v - (2.0 * x - 1.0)).abs() < 1e-12, "{x}: {v}");
         }
     }
 
@@ -1131,6 +1112,13 @@ mod tests {
         };
         let e = import_text(DEVICE, "dev.csv", &too_few, None).unwrap_err();
         assert!(e.0.contains("--resample 3"), "{e}");
+        // Issue 12: an absurd size is refused naming the limit, before any allocation.
+        let huge = ImportOptions {
+            resample: Some(100_000_000),
+            ..opts()
+        };
+        let e = import_text(DEVICE, "dev.csv", &huge, None).unwrap_err();
+        assert!(e.0.contains("--resample 100000000") && e.0.contains("1000000"), "{e}");
     }
 
     #[test]

@@ -12,7 +12,9 @@
 //! number, a time that goes backwards, an unknown format, ...) are returned as
 //! [`BadInput`] (`crate::exit`), which the CLI maps to exit code 2; every
 //! message names the file, and the line and column where there is one. An
-//! output that cannot be written is an internal error (exit code 3).
+//! output path that cannot be written (a missing folder, a folder in the
+//! way) is bad input too; a write that fails for other reasons (a full disk)
+//! is an internal error (exit code 3).
 
 pub mod export;
 pub mod import;
@@ -31,9 +33,10 @@ fn bad(message: impl Into<String>) -> anyhow::Error {
     crate::exit::bad_input(message)
 }
 
-/// Shorthand: an output that could not be written (exit code 3, internal).
-fn cannot_write(path: &std::path::Path, e: impl Into<anyhow::Error>) -> anyhow::Error {
-    crate::exit::internal(format!("writing {}", path.display()), e)
+/// Shorthand: an output (named by `flag`) that could not be written: exit 2
+/// when the path is at fault, 3 otherwise ([`crate::exit::write_failed`]).
+fn cannot_write(flag: &str, path: &std::path::Path, e: impl Into<anyhow::Error>) -> anyhow::Error {
+    crate::exit::write_failed(flag, path, e)
 }
 
 /// The left arm's 6 channels, in chain order (`psps_sim::robot::LEFT_ARM`):
@@ -154,6 +157,11 @@ pub struct ExportArgs {
     /// moves to the start pose slowly, so this first key is reached already.
     #[arg(long, value_name = "SECONDS", default_value_t = export::DEFAULT_FIRST_KEY_TIME)]
     pub first_key_time: f64,
+    /// URDF whose joint limits the trajectory must respect
+    /// [default: assets/pepper/pepper.urdf]. A value outside them, or beyond
+    /// 2 pi (degrees, not rad), is refused with exit 2: nothing is written.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
 }
 
 /// `--urdf FILE [--package-path DIR]... [--primitive-fallback]`: bring your

@@ -39,6 +39,9 @@ pub enum GridError {
     /// The grid has no runs.
     #[error("the grid is empty: {0}")]
     Empty(String),
+    /// The grid has more runs than [`MAX_RUNS`].
+    #[error("{0}")]
+    TooLarge(String),
     /// The TOML does not parse.
     #[error("{file}: {message}")]
     Toml {
@@ -218,7 +221,13 @@ pub fn split_list(text: &str) -> Vec<String> {
         .collect()
 }
 
-/// Parses a seed list: integers and half-open ranges `A..B` (`0..16` = 0 to 15).
+/// The most runs a grid may hold (each run's parameters are kept in memory,
+/// and every id is hashed into the folder's fingerprint); a larger study is
+/// several sweeps.
+pub const MAX_RUNS: u64 = 1_000_000;
+
+/// Parses a seed list: integers and half-open ranges `A..B` (`0..16` = 0 to
+/// 15), at most [`MAX_RUNS`] seeds.
 pub fn parse_seeds(key: &str, values: &[String]) -> Result<Vec<u64>, GridError> {
     let mut seeds = Vec::new();
     for v in values {
@@ -239,6 +248,15 @@ pub fn parse_seeds(key: &str, values: &[String]) -> Result<Vec<u64>, GridError> 
                 return Err(value_err(
                     key,
                     format!("`{v}`: the range is empty (A..B is half-open: B must exceed A)"),
+                ));
+            }
+            if b - a > MAX_RUNS - seeds.len() as u64 {
+                return Err(value_err(
+                    key,
+                    format!(
+                        "`{v}` is {} seeds; a sweep holds at most {MAX_RUNS} runs (split the study into several sweeps)",
+                        b - a
+                    ),
                 ));
             }
             seeds.extend(a..b);
@@ -403,6 +421,28 @@ impl Grid {
         no_dupes(&label("trials"), &grid.trials)?;
         no_dupes(&label("smoother"), &grid.smoother)?;
         no_dupes(&label("food"), &grid.food)?;
+        let runs = [
+            grid.scene.len(),
+            grid.schedule.len(),
+            grid.delta0.len(),
+            grid.growth.len(),
+            grid.split.len(),
+            grid.iterations.len(),
+            grid.feedback.len(),
+            grid.trials.len(),
+            grid.smoother.len(),
+            grid.food.len(),
+            grid.seeds.len(),
+        ]
+        .iter()
+        .try_fold(1u64, |n, &k| n.checked_mul(k as u64))
+        .filter(|&n| n <= MAX_RUNS);
+        if runs.is_none() {
+            return Err(GridError::TooLarge(format!(
+                "the grid's cross product exceeds {MAX_RUNS} runs, the most a sweep holds; \
+                 split the study into several sweeps"
+            )));
+        }
         Ok(grid)
     }
 
@@ -585,12 +625,32 @@ mod tests {
             ("seeds", "x", "--seeds"),
             ("feedback", "sometimes", "--feedback"),
             ("growth", "2,2", "--growth"),
+            ("seeds", "0..1000000000", "--seeds"),
+            ("seeds", "0..1000001", "1000000 runs"),
         ] {
             let e = Grid::from_raw(&raw(&[(k, v)]), &flag)
                 .unwrap_err()
                 .to_string();
             assert!(e.contains(want), "{k}={v}: {e}");
         }
+    }
+
+    /// Issue 12: `--seeds 0..1000000000` allocated gigabytes before failing.
+    /// A grid past MAX_RUNS, by one list or by the cross product, is refused
+    /// before any run is made.
+    #[test]
+    fn grids_past_the_run_limit_are_refused_naming_the_limit() {
+        let e = Grid::from_raw(&raw(&[("seeds", "0..600000"), ("growth", "2,3")]), &flag)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1000000 runs") && e.contains("cross product"), "{e}");
+        let e = Grid::from_raw(&raw(&[("seeds", "0..600000,1000000..1500000")]), &flag)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--seeds") && e.contains("1000000"), "{e}");
+        let g = Grid::from_raw(&raw(&[("seeds", "0..500000"), ("growth", "2,3")]), &flag)
+            .unwrap();
+        assert_eq!(g.seeds.len(), 500_000, "at the limit it is a grid");
     }
 
     #[test]

@@ -6,6 +6,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+/// The highest physics rate a scene may ask for (Hz): the bundled scene runs
+/// at 120 Hz, convergence studies go to 480 Hz.
+pub const MAX_RATE_HZ: f64 = 10_000.0;
+
 /// What is wrong with a scene file. Every variant names the file and, where
 /// it applies, the field.
 #[derive(Debug, thiserror::Error)]
@@ -373,6 +377,15 @@ impl SceneConfig {
         }
         let p = &self.physics;
         pos("physics.rate_hz", p.rate_hz)?;
+        if p.rate_hz > MAX_RATE_HZ {
+            return Err(bad(
+                "physics.rate_hz",
+                format!(
+                    "{} Hz is above the limit of {MAX_RATE_HZ} Hz (a rollout would take days)",
+                    p.rate_hz
+                ),
+            ));
+        }
         if p.solver_iterations == 0 || p.solver_iterations > 64 {
             return Err(bad(
                 "physics.solver_iterations",
