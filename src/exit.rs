@@ -184,7 +184,10 @@ mod tests {
         assert_eq!(classify(&e), BAD_INPUT);
         assert!(e.to_string().contains("--out no/such/x.csv"), "{e}");
         let full = std::io::Error::from(std::io::ErrorKind::StorageFull);
-        assert_eq!(classify(&write_failed("--out", Path::new("x"), full)), INTERNAL);
+        assert_eq!(
+            classify(&write_failed("--out", Path::new("x"), full)),
+            INTERNAL
+        );
         let e = anyhow::Error::new(psps::ConfigError::new("growth", "must be > 1"))
             .context("configuring");
         assert_eq!(classify(&e), BAD_INPUT);

@@ -522,6 +522,9 @@ pub struct IterationSummary {
     pub measurements: std::collections::BTreeMap<String, f64>,
     /// The bracket after this verdict.
     pub bracket: (f64, Option<f64>),
+    /// Set when the smoother missed its budget (absent when it met it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub budget_miss: Option<String>,
 }
 
 /// `summary.json`.
@@ -616,7 +619,7 @@ pub fn summarize(
         best_delta: outcome.best_delta,
         demo_cost: outcome.demo_fd_cost,
         learned_cost: outcome.best_fd_cost(),
-        cost_ratio: ratio(outcome.demo_fd_cost, outcome.best_fd_cost()),
+        cost_ratio: outcome.cost_ratio(),
         demo_spline_cost: outcome.demo_cost,
         learned_spline_cost: outcome.best_cost(),
         spline_cost_ratio: ratio(outcome.demo_cost, outcome.best_cost()),
@@ -637,6 +640,7 @@ pub fn summarize(
                 failure_times: r.verdict.failure_times.clone(),
                 measurements: r.verdict.measurements.clone(),
                 bracket: r.bracket,
+                budget_miss: r.budget_miss.clone(),
             })
             .collect(),
         config: *cfg,
@@ -661,6 +665,14 @@ struct CsvRow<'a> {
 
 /// Writes `summary.json`, `iterations.csv` and `learned.csv` into `dir`.
 pub fn write_records(dir: &Path, summary: &Summary, outcome: &SearchOutcome) -> Result<()> {
+    for r in &outcome.history {
+        if let Some(m) = &r.budget_miss {
+            eprintln!(
+                "psps run: warning: iteration {} (delta {}): {m}",
+                r.iteration, r.delta
+            );
+        }
+    }
     let p = dir.join("summary.json");
     let text = serde_json::to_string_pretty(summary)
         .map_err(|e| internal("serializing summary.json", e))?;

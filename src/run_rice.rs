@@ -531,7 +531,7 @@ pub fn sweep_run(
         settled,
         demo.clone(),
         ScaleConfig {
-            threshold: 0.5,
+            threshold: spec.threshold_or_default(),
             pile_seed: 0,
             perturb_seed: perturb,
         },

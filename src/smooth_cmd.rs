@@ -99,7 +99,10 @@ pub fn execute(args: &SmoothArgs) -> Result<u8> {
     );
     println!(
         "  spline roughness {:.6e} -> {:.6e}, fd roughness {:.6e} -> {:.6e}; wrote {}",
-        demo_costs[0], cand_costs[0], demo_costs[1], cand_costs[1],
+        demo_costs[0],
+        cand_costs[0],
+        demo_costs[1],
+        cand_costs[1],
         args.out.display()
     );
     Ok(exit::OK)

@@ -443,8 +443,7 @@ fn iterations_past_the_float_precision_of_the_bracket_stop_and_say_so() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(o.stdout.contains("double precision"), "{}", o.stdout);
     let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let asked = s["deltas"].as_array().unwrap().len();
     assert!((20..120).contains(&asked), "{asked} queries");
     let stopped = s["stopped"].as_str().unwrap();

@@ -277,7 +277,15 @@ fn unwritable_outputs_of_import_and_export_are_bad_input() {
     let (csv, _) = write_traj(dir.path());
     for format in ["naoqi-python", "naoqi-json", "csv"] {
         for out in ["/nonexistent-dir/play.py", s(&under_file)] {
-            let o = psps(&["export", "--traj", s(&csv), "--format", format, "--out", out]);
+            let o = psps(&[
+                "export",
+                "--traj",
+                s(&csv),
+                "--format",
+                format,
+                "--out",
+                out,
+            ]);
             assert_bad_input(&o, &["--out", out]);
         }
     }
@@ -302,9 +310,21 @@ fn export_refuses_degrees_and_values_past_the_joint_limits() {
         p
     };
     let cases = [
-        ("degrees.csv", 90.0, vec!["degrees.csv", "LShoulderPitch", "90", "2 pi"]),
-        ("huge.csv", 1e300, vec!["huge.csv", "LShoulderPitch", "2 pi"]),
-        ("limit.csv", 2.5, vec!["limit.csv", "LShoulderPitch", "2.5", "2.08567", "upper"]),
+        (
+            "degrees.csv",
+            90.0,
+            vec!["degrees.csv", "LShoulderPitch", "90", "2 pi"],
+        ),
+        (
+            "huge.csv",
+            1e300,
+            vec!["huge.csv", "LShoulderPitch", "2 pi"],
+        ),
+        (
+            "limit.csv",
+            2.5,
+            vec!["limit.csv", "LShoulderPitch", "2.5", "2.08567", "upper"],
+        ),
     ];
     for (name, v, needles) in cases {
         let traj = with_pitch(name, v);
@@ -323,9 +343,21 @@ fn export_refuses_degrees_and_values_past_the_joint_limits() {
     // Within the limits it is written (the bundled URDF and the two-joint one,
     // which leaves four joints unchecked and says so).
     let (csv, _) = write_traj(dir.path());
-    let o = psps(&["export", "--traj", s(&csv), "--format", "naoqi-json", "--urdf", s(&urdf)]);
+    let o = psps(&[
+        "export",
+        "--traj",
+        s(&csv),
+        "--format",
+        "naoqi-json",
+        "--urdf",
+        s(&urdf),
+    ]);
     ok(&o);
-    assert!(stderr(&o).contains("not checked") && stderr(&o).contains("LHand"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not checked") && stderr(&o).contains("LHand"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// A learned-looking trajectory that does not start at t = 0.

@@ -137,7 +137,14 @@ fn eval_says_when_a_trajectory_is_in_degrees_or_past_the_joint_limits() {
     let eval = |p: &std::path::Path| {
         let o = psps(
             d.path(),
-            &["eval", "--scene", scene.to_str().unwrap(), "--traj", p.to_str().unwrap(), "--json"],
+            &[
+                "eval",
+                "--scene",
+                scene.to_str().unwrap(),
+                "--traj",
+                p.to_str().unwrap(),
+                "--json",
+            ],
         );
         assert!(o.code == 0 || o.code == 1, "{}", o.stderr);
         let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
@@ -148,10 +155,24 @@ fn eval_says_when_a_trajectory_is_in_degrees_or_past_the_joint_limits() {
     assert!(w.is_empty() && !err.contains("warning"), "{w:?} {err}");
     let deg = traj("deg.csv", &|j, v| if j == 5 { v } else { v.to_degrees() });
     let (err, w) = eval(&deg);
-    assert!(err.contains("deg.csv") && err.contains("beyond 2 pi"), "{err}");
-    assert!(w.iter().any(|m| m.contains("LShoulderPitch") && m.contains("beyond 2 pi")), "{w:?}");
+    assert!(
+        err.contains("deg.csv") && err.contains("beyond 2 pi"),
+        "{err}"
+    );
+    assert!(
+        w.iter()
+            .any(|m| m.contains("LShoulderPitch") && m.contains("beyond 2 pi")),
+        "{w:?}"
+    );
     let past = traj("past.csv", &|j, v| if j == 3 { 0.5 } else { v });
     let (err, w) = eval(&past);
-    assert!(err.contains("LElbowRoll") && err.contains("outside"), "{err}");
-    assert!(w.iter().any(|m| m.contains("LElbowRoll") && m.contains("upper")), "{w:?}");
+    assert!(
+        err.contains("LElbowRoll") && err.contains("outside"),
+        "{err}"
+    );
+    assert!(
+        w.iter()
+            .any(|m| m.contains("LElbowRoll") && m.contains("upper")),
+        "{w:?}"
+    );
 }

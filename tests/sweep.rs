@@ -290,7 +290,14 @@ fn two_sweeps_into_one_folder_one_is_refused_at_once() {
             .arg("sweep")
             .arg("--out")
             .arg(&out)
-            .args(["--scene", "feeding-2d", "--delta0", "4,8", "--seeds", "0..300"])
+            .args([
+                "--scene",
+                "feeding-2d",
+                "--delta0",
+                "4,8",
+                "--seeds",
+                "0..300",
+            ])
             .args(["--jobs", "1"])
             .current_dir(d.path())
             .stdout(Stdio::null())
@@ -328,4 +335,50 @@ fn two_sweeps_into_one_folder_one_is_refused_at_once() {
     let rows = rows(&out); // asserts that no id repeats
     assert_eq!(rows.len(), 2 * 300, "every run exactly once");
     assert!(out.join("sweep.lock").is_file());
+}
+
+/// Issue 12: sweeps hard-coded the scale oracle's 0.5 threshold and left it
+/// out of the run's id. It is a grid axis: part of the id when given, absent
+/// (and the ids those of older sweeps) when not; refused where no scale
+/// oracle judges; and the text axes are typed, so a typo is an error naming
+/// the key instead of a silent fallback to the default.
+#[test]
+fn threshold_is_a_grid_axis_and_typos_are_refused() {
+    let d = tmp();
+    let list = |extra: &[&str]| {
+        let mut args = vec!["sweep", "--scene", "rice-serving", "--list"];
+        args.extend_from_slice(extra);
+        let o = psps(d.path(), &args);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        o.stdout
+    };
+    let default = list(&[]);
+    assert_eq!(default.lines().count(), 1);
+    assert!(!default.contains("threshold"), "{default}");
+    let two = list(&["--threshold", "0.3,0.9"]);
+    let lines: Vec<&str> = two.lines().collect();
+    assert_eq!(lines.len(), 2);
+    assert!(
+        lines[0].ends_with("food=default;threshold=0.3;seed=0"),
+        "{two}"
+    );
+    assert!(
+        lines[1].ends_with("food=default;threshold=0.9;seed=0"),
+        "{two}"
+    );
+    let ids: Vec<&str> = lines.iter().map(|l| l.split(' ').next().unwrap()).collect();
+    assert_ne!(ids[0], ids[1]);
+    assert!(!default.starts_with(ids[0]) && !default.starts_with(ids[1]));
+    let out = d.path().join("t");
+    let o = sweep(d.path(), &out, &["--threshold", "0.3"]);
+    assert_bad_input(&o, &["--threshold", "rice-serving"]);
+    for (flag, bad) in [
+        ("--threshold", "1.5"),
+        ("--smoother", "splines"),
+        ("--schedule", "Paper"),
+        ("--feedback", "temporl"),
+    ] {
+        let o = sweep(d.path(), &out, &[flag, bad]);
+        assert_bad_input(&o, &[flag, bad]);
+    }
 }

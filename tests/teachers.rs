@@ -71,7 +71,11 @@ fn oracle_verdicts_are_recorded_and_replay_reproduces_the_run() {
     // Issue 12: that is bad input (the file), exit 2, not an internal error.
     crate::util::assert_bad_input(
         &o,
-        &["replay", "no recorded verdict for candidate", "iteration 0, delta 7"],
+        &[
+            "replay",
+            "no recorded verdict for candidate",
+            "iteration 0, delta 7",
+        ],
     );
     let o = psps(
         d.path(),
@@ -124,7 +128,11 @@ n 2.5
         assert_eq!(stderr.matches(line).count(), 4, "{line} in {stderr}");
     }
     assert_eq!(stderr.matches("success? [y / n").count(), 5, "{stderr}");
-    assert_eq!(stderr.matches("`maybe` is not an answer").count(), 1, "{stderr}");
+    assert_eq!(
+        stderr.matches("`maybe` is not an answer").count(),
+        1,
+        "{stderr}"
+    );
     assert!(stderr.contains("-> failure at 2.5 s"), "{stderr}");
     assert!(stderr.contains("(end of input)"), "{stderr}");
 }
@@ -143,9 +151,17 @@ fn a_rejected_long_answer_is_echoed_cut_short() {
         &["--iterations", "1"],
         &format!("{junk}\ny {junk}\nn {junk}\ny\n"),
     );
-    assert_eq!(stderr.matches("more bytes)").count(), 4, "{}", &stderr[..stderr.len().min(3000)]);
+    assert_eq!(
+        stderr.matches("more bytes)").count(),
+        4,
+        "{}",
+        &stderr[..stderr.len().min(3000)]
+    );
     assert!(stderr.len() < 10_000, "{} bytes of stderr", stderr.len());
-    assert!(stderr.contains(&format!("`{}...", "z".repeat(60))), "the start is shown");
+    assert!(
+        stderr.contains(&format!("`{}...", "z".repeat(60))),
+        "the start is shown"
+    );
     assert_eq!(summary(&out)["successes"], serde_json::json!([true]));
 }
 

@@ -189,6 +189,14 @@ impl SearchOutcome {
         self.best_record().map_or(self.demo_fd_cost, |r| r.fd_cost)
     }
 
+    /// `demo_fd_cost / best_fd_cost`, the paper's improvement factor; `None`
+    /// when the learned roughness is 0 (or the ratio is not finite). Every
+    /// record (`run`'s summary.json, a sweep's rows) reports this one.
+    pub fn cost_ratio(&self) -> Option<f64> {
+        let (a, b) = (self.demo_fd_cost, self.best_fd_cost());
+        (b > 0.0 && (a / b).is_finite()).then(|| a / b)
+    }
+
     /// The record of the last success, if any.
     pub fn best_record(&self) -> Option<&IterationRecord> {
         self.history.iter().rev().find(|r| r.verdict.success)
@@ -515,6 +523,30 @@ mod tests {
             why.contains(&format!("after {n} of 500 queries")) && why.contains("double precision"),
             "{why}"
         );
+    }
+
+    /// Issue 12: `run` reported a zero learned cost's ratio as null, `sweep` as 1.
+    /// Both now take this one.
+    #[test]
+    fn cost_ratio_is_none_for_a_zero_learned_cost() {
+        let d = demo();
+        let mut sched = PaperSchedule::paper(0.1).unwrap();
+        let mut seen = Vec::new();
+        let mut out = run(
+            &d,
+            &SearchConfig::default(),
+            &mut sched,
+            &mut threshold(1.0),
+            &mut |_| {},
+            &mut |delta, w| shift(&d, &mut seen, delta, w),
+            &|t| (1.0, if t == &d { 8.0 } else { 2.0 }),
+        )
+        .unwrap();
+        assert_eq!(out.cost_ratio(), Some(4.0));
+        for r in &mut out.history {
+            r.fd_cost = 0.0;
+        }
+        assert_eq!(out.cost_ratio(), None);
     }
 
     #[test]

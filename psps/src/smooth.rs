@@ -1000,15 +1000,29 @@ mod tests {
             evaluations: 3,
         };
         assert_eq!(r(2.0 * (1.0 + 5e-10), 1.0, true).budget_miss(2.0), None);
-        assert_eq!(r(1.0, f64::INFINITY, false).budget_miss(2.0), None, "the line");
-        assert_eq!(r(0.0, 0.0, true).budget_miss(0.0), None, "a zero budget is the data");
+        assert_eq!(
+            r(1.0, f64::INFINITY, false).budget_miss(2.0),
+            None,
+            "the line"
+        );
+        assert_eq!(
+            r(0.0, 0.0, true).budget_miss(0.0),
+            None,
+            "a zero budget is the data"
+        );
         let m = r(2.0 * (1.0 - 1e-3), 1e11, true).budget_miss(2.0).unwrap();
-        assert!(m.contains("misses the budget 2e0") && m.contains("1.000e-3"), "{m}");
+        assert!(
+            m.contains("misses the budget 2e0") && m.contains("1.000e-3"),
+            "{m}"
+        );
         let m = r(0.0, 0.0, true).budget_miss(2.0).unwrap();
         assert!(m.contains("fell back to the demo"), "{m}");
         // And what `smooth` returns meets its budget on an ordinary demo.
         let t: Vec<f64> = (0..50).map(|i| i as f64 * 0.1).collect();
-        let y = vec![t.iter().map(|x| (3.0 * x).sin() + 0.1 * (17.0 * x).cos()).collect::<Vec<_>>()];
+        let y = vec![t
+            .iter()
+            .map(|x| (3.0 * x).sin() + 0.1 * (17.0 * x).cos())
+            .collect::<Vec<_>>()];
         let s = smooth(&t, &y, &vec![1.0; 50], 0.3, SmootherKind::Spline).unwrap();
         assert!(s.active);
         assert_eq!(s.budget_miss(0.3), None, "D = {}", s.distance);

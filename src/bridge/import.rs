@@ -873,7 +873,11 @@ pub(super) fn summarize_violations(v: &[LimitViolation], limits: &JointLimits) -
         .map(|(joint, list)| {
             let worst = list
                 .iter()
-                .max_by(|a, b| (a.value - a.limit).abs().total_cmp(&(b.value - b.limit).abs()))
+                .max_by(|a, b| {
+                    (a.value - a.limit)
+                        .abs()
+                        .total_cmp(&(b.value - b.limit).abs())
+                })
                 .expect("non-empty");
             let (lo, hi) = limits.limits[joint];
             format!(
@@ -922,8 +926,8 @@ pub(super) fn limits_of(urdf: Option<&Path>, cmd: &str) -> Result<Option<JointLi
 
 /// The position limits of a URDF file's revolute and prismatic joints (rad or m).
 pub fn load_limits(path: &Path) -> Result<JointLimits, BadInput> {
-    let model = psps_sim::robot::RobotModel::from_urdf_file(path)
-        .map_err(|e| BadInput(e.to_string()))?;
+    let model =
+        psps_sim::robot::RobotModel::from_urdf_file(path).map_err(|e| BadInput(e.to_string()))?;
     Ok(model_limits(&model, &path.display().to_string()))
 }
 
@@ -1019,7 +1023,10 @@ mod tests {
         let t = [0.0, 1.0, 2.0];
         let y = [0.0, 1.0, 0.0];
         let (_, c) = resample(&t, &[y.to_vec()], 5, Interp::Cubic);
-        assert!(close(&c[0], &[0.0, 0.6875, 1.0, 0.6875, 0.0], 1e-15), "{c:?}");
+        assert!(
+            close(&c[0], &[0.0, 0.6875, 1.0, 0.6875, 0.0], 1e-15),
+            "{c:?}"
+        );
         // A straight line on uneven knots is reproduced exactly.
         let t = [0.0, 0.3, 1.0, 1.1, 2.5];
         let y: Vec<f64> = t.iter().map(|x| 2.0 * x - 1.0).collect();
@@ -1118,7 +1125,10 @@ mod tests {
             ..opts()
         };
         let e = import_text(DEVICE, "dev.csv", &huge, None).unwrap_err();
-        assert!(e.0.contains("--resample 100000000") && e.0.contains("1000000"), "{e}");
+        assert!(
+            e.0.contains("--resample 100000000") && e.0.contains("1000000"),
+            "{e}"
+        );
     }
 
     #[test]

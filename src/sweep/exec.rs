@@ -5,12 +5,12 @@
 
 use psps::{
     DistanceConfig, Feedback, PaperSchedule, ProbabilisticBisection, Schedule, SearchConfig,
-    SearchOutcome, SmootherKind, Teacher, Trajectory,
+    SearchOutcome, Teacher, Trajectory,
 };
 use psps_oracles::geometric::GeometricOracle;
 use psps_sim::feeding2d;
 
-use super::grid::RunSpec;
+use super::grid::{FeedbackKind, RunSpec, ScheduleKind};
 use super::store::RunOutcome;
 use super::Executor;
 use crate::scene::{self, Scene};
@@ -32,16 +32,11 @@ fn load(spec: &RunSpec) -> Result<(scene::Located, Scene), String> {
 fn search_config(spec: &RunSpec) -> SearchConfig {
     SearchConfig {
         iterations: spec.iterations,
-        smoother: if spec.smoother == "discrete" {
-            SmootherKind::Discrete
-        } else {
-            SmootherKind::Spline
-        },
+        smoother: spec.smoother,
         distance: DistanceConfig::default(),
-        feedback: if spec.feedback == "temporal" {
-            Feedback::temporal()
-        } else {
-            Feedback::None
+        feedback: match spec.feedback {
+            FeedbackKind::Temporal => Feedback::temporal(),
+            FeedbackKind::None => Feedback::None,
         },
     }
 }
@@ -62,8 +57,8 @@ pub fn schedule_for(
     demo: &Trajectory,
     cfg: &SearchConfig,
 ) -> Result<Box<dyn Schedule>, String> {
-    Ok(match spec.schedule.as_str() {
-        "pbisect" => {
+    Ok(match spec.schedule {
+        ScheduleKind::Pbisect => {
             let dmax = line_delta(demo, cfg)?;
             Box::new(
                 ProbabilisticBisection::new(dmax, PBISECT_P)
@@ -71,7 +66,7 @@ pub fn schedule_for(
                     .map_err(|e| e.to_string())?,
             )
         }
-        _ => Box::new(
+        ScheduleKind::Paper => Box::new(
             PaperSchedule::new(delta0, spec.growth, spec.split).map_err(|e| e.to_string())?,
         ),
     })
@@ -88,11 +83,7 @@ pub fn outcome_row(o: &SearchOutcome, final_mass_g: Option<f64>) -> RunOutcome {
         best_delta: o.best_delta,
         demo_cost: o.demo_fd_cost,
         best_cost: best,
-        cost_ratio: if best > 0.0 {
-            o.demo_fd_cost / best
-        } else {
-            1.0
-        },
+        cost_ratio: o.cost_ratio(),
         failures: successes.iter().filter(|s| !**s).count(),
         queries_to_first_failure: successes.iter().position(|s| !*s).map(|i| i + 1),
         successes,
@@ -106,6 +97,12 @@ impl Executor for BenchExecutor {
         let (_, s) = load(spec)?;
         if matches!(s, Scene::Feeding2d(_)) && spec.food.is_some() {
             return Err("--food: only rice-serving scenes have food presets".into());
+        }
+        if matches!(s, Scene::Feeding2d(_)) && spec.threshold.is_some() {
+            return Err(
+                "--threshold: only rice-serving scenes have a scale oracle (feeding-2d's oracle is geometric)"
+                    .into(),
+            );
         }
         Ok(())
     }

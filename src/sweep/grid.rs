@@ -16,14 +16,91 @@
 //! trials = 1
 //! smoother = "spline"
 //! food = "rice"                   # rice-serving only
+//! threshold = [0.3, 0.5]          # rice-serving only: the scale oracle's fraction of the demo's mass
 //! seeds = "0..16"                 # 16 seeds, 0 to 15
 //! ```
+//!
+//! The text values are typed ([`ScheduleKind`], [`FeedbackKind`],
+//! [`SmootherKind`]) when the grid is read: a typo is an error naming the key,
+//! never a silent fallback to a default.
 
 use std::collections::BTreeMap;
 use std::fmt;
 use std::str::FromStr;
 
+use psps::SmootherKind;
 use serde::{Deserialize, Serialize};
+
+/// The schedule of a sweep run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScheduleKind {
+    /// The paper's Algorithm 1: doubling, then bisection.
+    Paper,
+    /// Probabilistic bisection.
+    Pbisect,
+}
+
+/// The feedback of a sweep run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FeedbackKind {
+    /// None: the weights stay as they are.
+    None,
+    /// Temporal feedback with its default window and gain.
+    Temporal,
+}
+
+/// The grid's names of a typed value, for parsing and for the canonical text
+/// (which the run ids hash: these names must never change).
+pub trait Named: Copy + PartialEq + 'static {
+    /// Each variant and its name.
+    const NAMES: &'static [(&'static str, Self)];
+    /// This variant's name.
+    fn name(self) -> &'static str {
+        Self::NAMES
+            .iter()
+            .find(|(_, v)| *v == self)
+            .map(|(n, _)| *n)
+            .expect("every variant is named")
+    }
+}
+
+impl Named for ScheduleKind {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("paper", ScheduleKind::Paper),
+        ("pbisect", ScheduleKind::Pbisect),
+    ];
+}
+
+impl Named for FeedbackKind {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("none", FeedbackKind::None),
+        ("temporal", FeedbackKind::Temporal),
+    ];
+}
+
+impl Named for SmootherKind {
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("spline", SmootherKind::Spline),
+        ("discrete", SmootherKind::Discrete),
+    ];
+}
+
+impl fmt::Display for ScheduleKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl fmt::Display for FeedbackKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The scale oracle's threshold when a run gives none (`psps run`'s default).
+pub const DEFAULT_THRESHOLD: f64 = 0.5;
 
 /// Why a grid or a shard spec is not usable. Each names the key or flag.
 #[derive(Debug, thiserror::Error)]
@@ -66,7 +143,7 @@ pub struct RunSpec {
     /// Scene name or path.
     pub scene: String,
     /// `paper` (doubling then bisection) or `pbisect` (probabilistic bisection).
-    pub schedule: String,
+    pub schedule: ScheduleKind,
     /// First delta (rad or px), or the scene's default.
     pub delta0: Option<f64>,
     /// Growth factor while no failure is known.
@@ -76,13 +153,19 @@ pub struct RunSpec {
     /// Learning steps (teacher queries).
     pub iterations: usize,
     /// `none` or `temporal`.
-    pub feedback: String,
+    pub feedback: FeedbackKind,
     /// Judgements per candidate (repeated trials); 1 = a single judgement.
     pub trials: usize,
     /// `spline` or `discrete`.
-    pub smoother: String,
+    pub smoother: SmootherKind,
     /// Food preset (rice-serving), or the scene's default.
     pub food: Option<String>,
+    /// The scale oracle's threshold, a fraction of the demo's mass in (0, 1]
+    /// (rice-serving), or [`DEFAULT_THRESHOLD`]. Absent from the JSON and the
+    /// canonical text when not given, so the rows and ids of grids without
+    /// it are those of the sweeps before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
     /// Seed: a fresh demonstration on feeding-2d, a perturbed pile on rice-serving.
     pub seed: u64,
 }
@@ -93,8 +176,11 @@ impl RunSpec {
     pub fn schedule_key(&self) -> String {
         let d0 = self.delta0.map_or("default".to_string(), |d| d.to_string());
         let food = self.food.clone().unwrap_or_else(|| "default".into());
+        let threshold = self
+            .threshold
+            .map_or(String::new(), |t| format!(";threshold={t}"));
         format!(
-            "scene={};schedule={};delta0={};growth={};split={};iterations={};feedback={};trials={};smoother={};food={}",
+            "scene={};schedule={};delta0={};growth={};split={};iterations={};feedback={};trials={};smoother={};food={}{}",
             self.scene,
             self.schedule,
             d0,
@@ -103,9 +189,15 @@ impl RunSpec {
             self.iterations,
             self.feedback,
             self.trials,
-            self.smoother,
-            food
+            self.smoother.name(),
+            food,
+            threshold
         )
+    }
+
+    /// The scale oracle's threshold of this run (fraction of the demo's mass).
+    pub fn threshold_or_default(&self) -> f64 {
+        self.threshold.unwrap_or(DEFAULT_THRESHOLD)
     }
 
     /// The canonical text of every parameter (the schedule key and the seed).
@@ -137,7 +229,7 @@ pub struct Grid {
     /// Scene names or paths.
     pub scene: Vec<String>,
     /// Schedules.
-    pub schedule: Vec<String>,
+    pub schedule: Vec<ScheduleKind>,
     /// First deltas (`None` = the scene's default).
     pub delta0: Vec<Option<f64>>,
     /// Growth factors.
@@ -147,15 +239,22 @@ pub struct Grid {
     /// Iteration counts.
     pub iterations: Vec<usize>,
     /// Feedback modes.
-    pub feedback: Vec<String>,
+    pub feedback: Vec<FeedbackKind>,
     /// Trials per candidate.
     pub trials: Vec<usize>,
     /// Smoothers.
-    pub smoother: Vec<String>,
+    pub smoother: Vec<SmootherKind>,
     /// Food presets (`None` = the scene's default).
     pub food: Vec<Option<String>>,
+    /// Scale-oracle thresholds (`None` = [`DEFAULT_THRESHOLD`]).
+    #[serde(default = "no_threshold")]
+    pub threshold: Vec<Option<f64>>,
     /// Seeds.
     pub seeds: Vec<u64>,
+}
+
+fn no_threshold() -> Vec<Option<f64>> {
+    vec![None]
 }
 
 /// Raw grid values as strings, from flags or a TOML file, before parsing.
@@ -163,7 +262,7 @@ pub struct Grid {
 pub type RawGrid = BTreeMap<String, Vec<String>>;
 
 /// The keys a grid may set.
-pub const KEYS: [&str; 11] = [
+pub const KEYS: [&str; 12] = [
     "scene",
     "schedule",
     "delta0",
@@ -174,6 +273,7 @@ pub const KEYS: [&str; 11] = [
     "trials",
     "smoother",
     "food",
+    "threshold",
     "seeds",
 ];
 
@@ -309,18 +409,18 @@ fn parse_usizes(key: &str, values: &[String]) -> Result<Vec<usize>, GridError> {
         .collect()
 }
 
-fn parse_choices(key: &str, values: &[String], allowed: &[&str]) -> Result<Vec<String>, GridError> {
+fn parse_choices<T: Named>(key: &str, values: &[String]) -> Result<Vec<T>, GridError> {
     values
         .iter()
         .map(|v| {
-            if allowed.contains(&v.as_str()) {
-                Ok(v.clone())
-            } else {
-                Err(value_err(
-                    key,
-                    format!("`{v}`: expected one of {}", allowed.join(", ")),
-                ))
-            }
+            T::NAMES
+                .iter()
+                .find(|(n, _)| n == v)
+                .map(|(_, x)| *x)
+                .ok_or_else(|| {
+                    let names: Vec<&str> = T::NAMES.iter().map(|(n, _)| *n).collect();
+                    value_err(key, format!("`{v}`: expected one of {}", names.join(", ")))
+                })
         })
         .collect()
 }
@@ -349,11 +449,7 @@ impl Grid {
             }
         }
         let scene = one("scene", "feeding-2d");
-        let schedule = parse_choices(
-            &label("schedule"),
-            &one("schedule", "paper"),
-            &["paper", "pbisect"],
-        )?;
+        let schedule = parse_choices(&label("schedule"), &one("schedule", "paper"))?;
         let delta0 = match get("delta0") {
             None => vec![None],
             Some(v) => parse_f64s(&label("delta0"), v, |x| {
@@ -382,20 +478,25 @@ impl Grid {
             }
         })?;
         let iterations = parse_usizes(&label("iterations"), &one("iterations", "6"))?;
-        let feedback = parse_choices(
-            &label("feedback"),
-            &one("feedback", "none"),
-            &["none", "temporal"],
-        )?;
+        let feedback = parse_choices(&label("feedback"), &one("feedback", "none"))?;
         let trials = parse_usizes(&label("trials"), &one("trials", "1"))?;
-        let smoother = parse_choices(
-            &label("smoother"),
-            &one("smoother", "spline"),
-            &["spline", "discrete"],
-        )?;
+        let smoother = parse_choices(&label("smoother"), &one("smoother", "spline"))?;
         let food = match get("food") {
             None => vec![None],
             Some(v) => v.iter().cloned().map(Some).collect(),
+        };
+        let threshold = match get("threshold") {
+            None => no_threshold(),
+            Some(v) => parse_f64s(&label("threshold"), v, |x| {
+                if x > 0.0 && x <= 1.0 {
+                    Ok(())
+                } else {
+                    Err("threshold must be a fraction of the demo's mass in (0, 1]".into())
+                }
+            })?
+            .into_iter()
+            .map(Some)
+            .collect(),
         };
         let seeds = parse_seeds(&label("seeds"), &one("seeds", "0"))?;
         let grid = Self {
@@ -409,6 +510,7 @@ impl Grid {
             trials,
             smoother,
             food,
+            threshold,
             seeds,
         };
         no_dupes(&label("scene"), &grid.scene)?;
@@ -421,6 +523,7 @@ impl Grid {
         no_dupes(&label("trials"), &grid.trials)?;
         no_dupes(&label("smoother"), &grid.smoother)?;
         no_dupes(&label("food"), &grid.food)?;
+        no_dupes(&label("threshold"), &grid.threshold)?;
         let runs = [
             grid.scene.len(),
             grid.schedule.len(),
@@ -432,6 +535,7 @@ impl Grid {
             grid.trials.len(),
             grid.smoother.len(),
             grid.food.len(),
+            grid.threshold.len(),
             grid.seeds.len(),
         ]
         .iter()
@@ -458,22 +562,25 @@ impl Grid {
                             for &iterations in &self.iterations {
                                 for feedback in &self.feedback {
                                     for &trials in &self.trials {
-                                        for smoother in &self.smoother {
+                                        for &smoother in &self.smoother {
                                             for food in &self.food {
-                                                for &seed in &self.seeds {
-                                                    out.push(RunSpec {
-                                                        scene: scene.clone(),
-                                                        schedule: schedule.clone(),
-                                                        delta0,
-                                                        growth,
-                                                        split,
-                                                        iterations,
-                                                        feedback: feedback.clone(),
-                                                        trials,
-                                                        smoother: smoother.clone(),
-                                                        food: food.clone(),
-                                                        seed,
-                                                    });
+                                                for &threshold in &self.threshold {
+                                                    for &seed in &self.seeds {
+                                                        out.push(RunSpec {
+                                                            scene: scene.clone(),
+                                                            schedule: *schedule,
+                                                            delta0,
+                                                            growth,
+                                                            split,
+                                                            iterations,
+                                                            feedback: *feedback,
+                                                            trials,
+                                                            smoother,
+                                                            food: food.clone(),
+                                                            threshold,
+                                                            seed,
+                                                        });
+                                                    }
                                                 }
                                             }
                                         }
@@ -557,6 +664,10 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// FNV-1a of the canonical text in `id_is_stable_and_documented`,
+    /// computed apart (Python), as sweeps before the typed values had it.
+    const ID_BEFORE_THRESHOLD: &str = "48cf90235ad30e5b";
+
     fn raw(pairs: &[(&str, &str)]) -> RawGrid {
         pairs
             .iter()
@@ -593,21 +704,37 @@ mod tests {
         // The id is FNV-1a of the canonical text: recompute it independently.
         let r = RunSpec {
             scene: "feeding-2d".into(),
-            schedule: "paper".into(),
+            schedule: ScheduleKind::Paper,
             delta0: Some(5.0),
             growth: 2.0,
             split: 0.5,
             iterations: 6,
-            feedback: "none".into(),
+            feedback: FeedbackKind::None,
             trials: 1,
-            smoother: "spline".into(),
+            smoother: SmootherKind::Spline,
             food: None,
+            threshold: None,
             seed: 3,
         };
         assert_eq!(
             r.canonical(),
             "scene=feeding-2d;schedule=paper;delta0=5;growth=2;split=0.5;iterations=6;feedback=none;trials=1;smoother=spline;food=default;seed=3"
         );
+        // The id of this run before threshold and the typed values existed
+        // (FNV-1a of the text above): existing sweep folders resume.
+        assert_eq!(r.id(), format!("{:016x}", fnv1a(r.canonical().as_bytes())));
+        assert_eq!(r.id(), ID_BEFORE_THRESHOLD);
+        let json = serde_json::to_string(&r).unwrap();
+        assert!(!json.contains("threshold"), "{json}");
+        assert!(json.contains(r#""schedule":"paper""#) && json.contains(r#""smoother":"spline""#));
+        let t = RunSpec {
+            threshold: Some(0.3),
+            ..r.clone()
+        };
+        assert!(t.canonical().ends_with("food=default;threshold=0.3;seed=3"));
+        assert_ne!(t.id(), r.id());
+        let back: RunSpec = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        assert_eq!(back, t);
         // FNV-1a test vectors: "" and "a".
         assert_eq!(fnv1a(b""), 0xcbf29ce484222325);
         assert_eq!(fnv1a(b"a"), 0xaf63dc4c8601ec8c);
@@ -624,6 +751,10 @@ mod tests {
             ("seeds", "5..5", "--seeds"),
             ("seeds", "x", "--seeds"),
             ("feedback", "sometimes", "--feedback"),
+            ("smoother", "Spline", "--smoother"),
+            ("schedule", "papr", "--schedule"),
+            ("threshold", "0", "--threshold"),
+            ("threshold", "1.5", "--threshold"),
             ("growth", "2,2", "--growth"),
             ("seeds", "0..1000000000", "--seeds"),
             ("seeds", "0..1000001", "1000000 runs"),
@@ -643,13 +774,15 @@ mod tests {
         let e = Grid::from_raw(&raw(&[("seeds", "0..600000"), ("growth", "2,3")]), &flag)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("1000000 runs") && e.contains("cross product"), "{e}");
+        assert!(
+            e.contains("1000000 runs") && e.contains("cross product"),
+            "{e}"
+        );
         let e = Grid::from_raw(&raw(&[("seeds", "0..600000,1000000..1500000")]), &flag)
             .unwrap_err()
             .to_string();
         assert!(e.contains("--seeds") && e.contains("1000000"), "{e}");
-        let g = Grid::from_raw(&raw(&[("seeds", "0..500000"), ("growth", "2,3")]), &flag)
-            .unwrap();
+        let g = Grid::from_raw(&raw(&[("seeds", "0..500000"), ("growth", "2,3")]), &flag).unwrap();
         assert_eq!(g.seeds.len(), 500_000, "at the limit it is a grid");
     }
 

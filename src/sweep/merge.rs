@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::grid::RunSpec;
+use super::grid::{Named, RunSpec};
 use super::store::{read_rows, RunRow, StoreError};
 
 /// `psps merge`: the flags.
@@ -140,7 +140,8 @@ pub fn summarize(rows: &[RunRow]) -> Vec<ScheduleSummary> {
         .map(|(i, (key, mut group))| {
             group.sort_by(|a, b| a.id.cmp(&b.id));
             let ok: Vec<&&RunRow> = group.iter().filter(|r| r.result.error.is_none()).collect();
-            let ratios: Vec<f64> = ok.iter().map(|r| r.result.cost_ratio).collect();
+            // A run whose learned roughness is 0 has no ratio (null): left out.
+            let ratios: Vec<f64> = ok.iter().filter_map(|r| r.result.cost_ratio).collect();
             let m = mean(&ratios).unwrap_or(f64::NAN);
             let std = if ratios.len() > 1 {
                 (ratios.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (ratios.len() - 1) as f64)
@@ -185,12 +186,12 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
     let mut s = String::from(
         "label,scene,schedule,delta0,growth,split,iterations,feedback,trials,smoother,food,runs,errors,\
          cost_ratio_mean,cost_ratio_std,cost_ratio_min,cost_ratio_max,failures_mean,failures_total,\
-         bracket_width_mean,no_failure_runs,first_failure_mean,final_mass_g_mean\n",
+         bracket_width_mean,no_failure_runs,first_failure_mean,final_mass_g_mean,threshold\n",
     );
     for x in summaries {
         let p = &x.params;
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             x.label,
             csv_field(&p.scene),
             p.schedule,
@@ -200,7 +201,7 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
             p.iterations,
             p.feedback,
             p.trials,
-            p.smoother,
+            p.smoother.name(),
             p.food.clone().unwrap_or_default(),
             x.runs,
             x.errors,
@@ -214,6 +215,7 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
             x.no_failure_runs,
             opt(x.first_failure_mean),
             opt(x.final_mass_g_mean),
+            opt(p.threshold),
         );
     }
     s
@@ -248,21 +250,23 @@ pub fn merge(args: &MergeArgs) -> Result<Vec<ScheduleSummary>, MergeError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::grid::{FeedbackKind, ScheduleKind};
     use super::super::store::RunOutcome;
     use super::*;
 
     fn row(seed: u64, growth: f64, ratio: f64, hi: Option<f64>) -> RunRow {
         let params = RunSpec {
             scene: "feeding-2d".into(),
-            schedule: "paper".into(),
+            schedule: ScheduleKind::Paper,
             delta0: None,
             growth,
             split: 0.5,
             iterations: 6,
-            feedback: "none".into(),
+            feedback: FeedbackKind::None,
             trials: 1,
-            smoother: "spline".into(),
+            smoother: psps::SmootherKind::Spline,
             food: None,
+            threshold: None,
             seed,
         };
         RunRow {
@@ -276,7 +280,7 @@ mod tests {
                 best_delta: Some(1.0),
                 demo_cost: ratio,
                 best_cost: 1.0,
-                cost_ratio: ratio,
+                cost_ratio: Some(ratio),
                 failures: usize::from(hi.is_some()),
                 queries_to_first_failure: hi.map(|_| 2),
                 final_mass_g: None,

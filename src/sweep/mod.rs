@@ -65,6 +65,9 @@ pub struct SweepArgs {
     /// Food presets (rice-serving: `rice`, `candy`). [default: the scene's]
     #[arg(long, value_name = "LIST")]
     pub food: Option<String>,
+    /// Scale-oracle thresholds, fractions of the demo's mass in (0, 1] (rice-serving). [default: 0.5]
+    #[arg(long, value_name = "LIST")]
+    pub threshold: Option<String>,
     /// Seeds: whole numbers and half-open ranges, `0..16` = 0 to 15. [default: 0]
     #[arg(long, value_name = "LIST")]
     pub seeds: Option<String>,
@@ -131,6 +134,7 @@ impl SweepArgs {
             ("trials", &self.trials),
             ("smoother", &self.smoother),
             ("food", &self.food),
+            ("threshold", &self.threshold),
             ("seeds", &self.seeds),
         ];
         let mut from_flag = std::collections::BTreeSet::new();
@@ -305,7 +309,7 @@ impl RunOutcome {
             best_delta: None,
             demo_cost: 0.0,
             best_cost: 0.0,
-            cost_ratio: 1.0,
+            cost_ratio: None,
             failures: 0,
             queries_to_first_failure: None,
             final_mass_g: None,
@@ -347,8 +351,11 @@ impl Progress {
         let what = match &row.result.error {
             Some(e) => format!("error: {e}"),
             None => format!(
-                "cost ratio {:.2}, {} failure(s)",
-                row.result.cost_ratio, row.result.failures
+                "cost ratio {}, {} failure(s)",
+                row.result
+                    .cost_ratio
+                    .map_or("inf".into(), |r| format!("{r:.2}")),
+                row.result.failures
             ),
         };
         match &self.bar {

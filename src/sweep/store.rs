@@ -41,8 +41,9 @@ pub struct RunOutcome {
     pub demo_cost: f64,
     /// Finite-difference roughness of the returned trajectory.
     pub best_cost: f64,
-    /// `demo_cost / best_cost` (1 when nothing succeeded).
-    pub cost_ratio: f64,
+    /// `demo_cost / best_cost` (1 when nothing succeeded; `null` when
+    /// `best_cost` is 0, as in `psps run`'s summary.json).
+    pub cost_ratio: Option<f64>,
     /// Failed attempts among the queries (the risky ones on a real robot).
     pub failures: usize,
     /// 1-based query number of the first failure, if any.
@@ -173,7 +174,9 @@ fn lock_folder(dir: &Path) -> Result<File, StoreError> {
         message,
     };
     if dir.exists() && !dir.is_dir() {
-        return Err(out_dir("exists and is not a folder; give a folder path".into()));
+        return Err(out_dir(
+            "exists and is not a folder; give a folder path".into(),
+        ));
     }
     std::fs::create_dir_all(dir).map_err(|e| out_dir(format!("cannot make the folder: {e}")))?;
     let path = dir.join(LOCK_FILE);
@@ -182,7 +185,12 @@ fn lock_folder(dir: &Path) -> Result<File, StoreError> {
         .truncate(false)
         .write(true)
         .open(&path)
-        .map_err(|e| out_dir(format!("cannot write in the folder ({}): {e}", path.display())))?;
+        .map_err(|e| {
+            out_dir(format!(
+                "cannot write in the folder ({}): {e}",
+                path.display()
+            ))
+        })?;
     match file.try_lock() {
         Ok(()) => Ok(file),
         Err(std::fs::TryLockError::WouldBlock) => Err(StoreError::Locked {
