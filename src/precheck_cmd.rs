@@ -38,7 +38,7 @@ Exit codes:
 
 /// `psps precheck`'s flags.
 #[derive(Debug, Clone, Args)]
-#[command(long_about = LONG_ABOUT)]
+#[command(long_about = LONG_ABOUT, allow_negative_numbers = true)]
 pub struct PrecheckArgs {
     /// Scene: a name in scenes/ or a path to a rice-serving scene file.
     #[arg(long, default_value = "rice-serving", value_name = "NAME|PATH")]

@@ -461,3 +461,15 @@ fn iterations_past_the_float_precision_of_the_bracket_stop_and_say_so() {
     d.dedup();
     assert_eq!(d.len(), asked, "no delta asked twice");
 }
+
+/// Issue 12: `precheck --delta -1` was "unexpected argument '-1'" (clap took
+/// it for a flag); it is the range error of --delta.
+#[test]
+fn a_negative_precheck_delta_is_a_range_error() {
+    let dir = tmp();
+    for v in ["-1", "-0.5"] {
+        let o = psps(dir.path(), &["precheck", "--delta", v]);
+        assert_bad_input(&o, &[&format!("--delta {v}"), ">= 0"]);
+        assert!(!o.stderr.contains("unexpected argument"), "{}", o.stderr);
+    }
+}
