@@ -127,3 +127,79 @@ fn a_byte_order_mark_in_the_csv_header_is_accepted() {
     };
     assert_eq!(run(&bom, "a.csv"), run(&bundled_demo(), "b.csv"));
 }
+
+/// A long, slow trajectory (1e5 waypoints, a few cycles over its whole
+/// duration) smoothed almost to a line: the banded system is then near
+/// singular and the smoother cannot meet `D = budget` to 1e-9.
+fn stiff_demo(dir: &std::path::Path) -> std::path::PathBuf {
+    let n = 100_000;
+    let frac = |x: f64| x - x.floor();
+    let mut t = vec![0.0];
+    for i in 1..n {
+        t.push(t[i - 1] + 0.1 * (0.5 + frac(i as f64 * 0.618_033_988_75)));
+    }
+    let dur = t[n - 1];
+    let mut text = String::from("t,q\n");
+    for (i, ti) in t.iter().enumerate() {
+        let jitter = 0.02 * (2.0 * frac(i as f64 * 0.754_877_666) - 1.0);
+        let y = (std::f64::consts::TAU * 1.3 * ti / dur).sin()
+            + 0.3 * (std::f64::consts::TAU * 4.1 * ti / dur).cos()
+            + jitter;
+        text += &format!("{ti},{y}\n");
+    }
+    crate::util::write(dir, "stiff.csv", &text)
+}
+
+/// `D` of two CSVs with the default weights (endpoints 1000, 1 inside).
+fn weighted_distance(a: &std::path::Path, b: &std::path::Path) -> f64 {
+    let (_, a) = read_csv(a);
+    let (_, b) = read_csv(b);
+    let n = a[0].len();
+    (1..a.len())
+        .map(|j| {
+            (0..n)
+                .map(|i| {
+                    let w = if i == 0 || i == n - 1 { 1000.0 } else { 1.0 };
+                    w * (a[j][i] - b[j][i]).powi(2)
+                })
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// Issue 12: the smoother reports when it misses its budget by more than
+/// the 1e-9 it promises (here, checked apart from the two files), and says
+/// nothing when it meets it.
+#[test]
+fn a_missed_budget_is_reported_on_stderr() {
+    let dir = tmp();
+    let demo = stiff_demo(dir.path());
+    let smooth = |delta: &str| {
+        let out = dir.path().join(format!("s-{delta}.csv"));
+        let o = psps(
+            dir.path(),
+            &[
+                "smooth",
+                "--demo",
+                demo.to_str().unwrap(),
+                "--delta",
+                delta,
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        let budget = delta.parse::<f64>().unwrap().powi(2) * 100_000.0;
+        let rel = (weighted_distance(&demo, &out) - budget).abs() / budget;
+        (o.stderr, rel)
+    };
+    let (err, rel) = smooth("0.3");
+    assert!(rel > 1e-6, "the case misses: {rel:e}");
+    assert!(
+        err.contains("warning") && err.contains("misses the budget 9e3"),
+        "{err}"
+    );
+    let (err, rel) = smooth("0.1");
+    assert!(rel < 1e-9, "this one is met: {rel:e}");
+    assert!(!err.contains("misses"), "{err}");
+}

@@ -274,3 +274,50 @@ fn rerun_connect_without_a_viewer_and_bad_rerun_values_exit_2() {
     );
     crate::util::assert_bad_input(&o, &["--no-rerun"]);
 }
+
+/// Issue 12: a replay file recorded on another setup (here another
+/// demonstration, so none of its candidates is asked) is bad input, exit 2,
+/// naming the file; it used to be an internal error.
+#[test]
+fn a_replay_file_from_another_setup_is_bad_input() {
+    let d = tmp();
+    let a = d.path().join("a");
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--demo-seed",
+            "3",
+            "--iterations",
+            "2",
+            "--out",
+            a.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let file = a.join("verdicts.jsonl");
+    let replay = format!("replay:{}", file.display());
+    let b = d.path().join("b");
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--teacher",
+            &replay,
+            "--out",
+            b.to_str().unwrap(),
+        ],
+    );
+    crate::util::assert_bad_input(
+        &o,
+        &[
+            file.to_str().unwrap(),
+            "no recorded verdict",
+            "2 verdict(s)",
+        ],
+    );
+}
