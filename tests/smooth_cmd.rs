@@ -1,6 +1,14 @@
 //! `psps smooth`: the inner step alone.
 
-use crate::util::{bundled_demo, psps, read_csv, tmp};
+use crate::util::{bundled_demo, psps, read_csv, tmp, Output};
+
+/// `psps smooth --demo DEMO --delta DELTA --out OUT` in `cwd`.
+fn smooth(cwd: &std::path::Path, demo: &str, delta: &str, out: &str) -> Output {
+    psps(
+        cwd,
+        &["smooth", "--demo", demo, "--delta", delta, "--out", out],
+    )
+}
 
 /// The candidate spends exactly its budget `delta² n` of the weighted distance
 /// (endpoints weighted 1000), checked here from the two CSV files.
@@ -9,17 +17,11 @@ fn smoothed_demo_meets_the_budget_with_equality() {
     let dir = tmp();
     let out = dir.path().join("s.csv");
     let demo = bundled_demo();
-    let o = psps(
+    let o = smooth(
         dir.path(),
-        &[
-            "smooth",
-            "--demo",
-            demo.to_str().unwrap(),
-            "--delta",
-            "5",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+        demo.to_str().unwrap(),
+        "5",
+        out.to_str().unwrap(),
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let (names, d) = read_csv(&demo);
@@ -83,17 +85,11 @@ fn values_that_overflow_are_refused_naming_the_file() {
         text += &format!("{i},{v},1\n");
     }
     let demo = crate::util::write(dir.path(), "huge.csv", &text);
-    let o = psps(
+    let o = smooth(
         dir.path(),
-        &[
-            "smooth",
-            "--demo",
-            demo.to_str().unwrap(),
-            "--delta",
-            "1",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+        demo.to_str().unwrap(),
+        "1",
+        out.to_str().unwrap(),
     );
     crate::util::assert_bad_input(&o, &["huge.csv", "too large", "1e200"]);
     assert!(!o.stdout.contains("NaN") && !o.stderr.contains("NaN"));
@@ -110,17 +106,11 @@ fn a_byte_order_mark_in_the_csv_header_is_accepted() {
     let bom = crate::util::write(dir.path(), "bom.csv", &format!("\u{feff}{plain}"));
     let run = |demo: &std::path::Path, out: &str| {
         let out = dir.path().join(out);
-        let o = psps(
+        let o = smooth(
             dir.path(),
-            &[
-                "smooth",
-                "--demo",
-                demo.to_str().unwrap(),
-                "--delta",
-                "5",
-                "--out",
-                out.to_str().unwrap(),
-            ],
+            demo.to_str().unwrap(),
+            "5",
+            out.to_str().unwrap(),
         );
         assert_eq!(o.code, 0, "{}", o.stderr);
         std::fs::read(out).unwrap()
@@ -174,32 +164,26 @@ fn weighted_distance(a: &std::path::Path, b: &std::path::Path) -> f64 {
 fn a_missed_budget_is_reported_on_stderr() {
     let dir = tmp();
     let demo = stiff_demo(dir.path());
-    let smooth = |delta: &str| {
+    let run = |delta: &str| {
         let out = dir.path().join(format!("s-{delta}.csv"));
-        let o = psps(
+        let o = smooth(
             dir.path(),
-            &[
-                "smooth",
-                "--demo",
-                demo.to_str().unwrap(),
-                "--delta",
-                delta,
-                "--out",
-                out.to_str().unwrap(),
-            ],
+            demo.to_str().unwrap(),
+            delta,
+            out.to_str().unwrap(),
         );
         assert_eq!(o.code, 0, "{}", o.stderr);
         let budget = delta.parse::<f64>().unwrap().powi(2) * 100_000.0;
         let rel = (weighted_distance(&demo, &out) - budget).abs() / budget;
         (o.stderr, rel)
     };
-    let (err, rel) = smooth("0.3");
+    let (err, rel) = run("0.3");
     assert!(rel > 1e-6, "the case misses: {rel:e}");
     assert!(
         err.contains("warning") && err.contains("misses the budget 9e3"),
         "{err}"
     );
-    let (err, rel) = smooth("0.1");
+    let (err, rel) = run("0.1");
     assert!(rel < 1e-9, "this one is met: {rel:e}");
     assert!(!err.contains("misses"), "{err}");
 }
