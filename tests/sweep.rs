@@ -305,14 +305,26 @@ fn two_sweeps_into_one_folder_one_is_refused_at_once() {
             .spawn()
             .unwrap()
     };
-    let (a, b) = (spawn(), spawn());
+    let mut children = [spawn(), spawn()];
     let started = Instant::now();
-    let results: Vec<(i32, String, Duration)> = [a, b]
+    // When each one ended (polled, so a quick refusal is timed as such).
+    let mut ended = [None, None];
+    while ended.iter().any(Option::is_none) {
+        for (c, e) in children.iter_mut().zip(ended.iter_mut()) {
+            if e.is_none() && c.try_wait().unwrap().is_some() {
+                *e = Some(started.elapsed());
+            }
+        }
+        assert!(started.elapsed() < Duration::from_secs(60), "hung");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let results: Vec<(i32, String, Duration)> = children
         .into_iter()
-        .map(|c| {
+        .zip(ended)
+        .map(|(c, e)| {
             let o = c.wait_with_output().unwrap();
             let err = String::from_utf8_lossy(&o.stderr).into_owned();
-            (o.status.code().unwrap_or(-1), err, started.elapsed())
+            (o.status.code().unwrap_or(-1), err, e.unwrap())
         })
         .collect();
     let refused: Vec<_> = results.iter().filter(|r| r.0 == 2).collect();
@@ -322,7 +334,12 @@ fn two_sweeps_into_one_folder_one_is_refused_at_once() {
         (1, 1),
         "one refused, one ran: {results:?}"
     );
-    let (_, err, _) = refused[0];
+    let (_, err, refused_at) = refused[0];
+    assert!(
+        *refused_at < ran[0].2,
+        "refused at once ({refused_at:?}), while the other ran ({:?})",
+        ran[0].2
+    );
     assert!(
         err.contains(out.to_str().unwrap()) && err.contains("another sweep"),
         "the refusal names the folder: {err}"

@@ -201,6 +201,8 @@ pub fn sweep(args: &SweepArgs, exec: &dyn Executor) -> Result<SweepReport, Sweep
             repaired_bytes: 0,
         });
     }
+    // The folder first: a second sweep into it stops here, before any other work.
+    let lock = store::FolderLock::take(&args.out)?;
     for r in &mine {
         exec.validate(r).map_err(|message| SweepError::Invalid {
             id: r.id(),
@@ -208,7 +210,7 @@ pub fn sweep(args: &SweepArgs, exec: &dyn Executor) -> Result<SweepReport, Sweep
             message,
         })?;
     }
-    let opened = RunStore::open(&args.out, &grid)?;
+    let opened = RunStore::open(lock, &grid)?;
     if opened.repaired_bytes > 0 {
         eprintln!(
             "sweep: {}: cut off a partial last line ({} bytes) left by an interrupted run",

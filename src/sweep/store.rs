@@ -165,9 +165,24 @@ pub fn read_rows(path: &Path) -> Result<(Vec<RunRow>, u64, u64), StoreError> {
 /// The lock file in a sweep folder (see the module's doc).
 pub const LOCK_FILE: &str = "sweep.lock";
 
-/// Makes `dir` if needed and takes its exclusive lock, without waiting: a
-/// folder another sweep holds is [`StoreError::Locked`]; an `--out` that is
-/// a file, or a folder that cannot be made, is [`StoreError::OutDir`].
+/// A sweep folder's exclusive lock, held until dropped (or the process ends).
+pub struct FolderLock {
+    file: File,
+    dir: PathBuf,
+}
+
+impl FolderLock {
+    /// Makes `dir` if needed and takes its exclusive lock, without waiting: a
+    /// folder another sweep holds is [`StoreError::Locked`]; an `--out` that is
+    /// a file, or a folder that cannot be made, is [`StoreError::OutDir`].
+    pub fn take(dir: &Path) -> Result<Self, StoreError> {
+        Ok(Self {
+            file: lock_folder(dir)?,
+            dir: dir.to_path_buf(),
+        })
+    }
+}
+
 fn lock_folder(dir: &Path) -> Result<File, StoreError> {
     let out_dir = |message: String| StoreError::OutDir {
         dir: dir.display().to_string(),
@@ -222,10 +237,11 @@ pub struct Opened {
 }
 
 impl RunStore {
-    /// Opens (or creates) `dir` for `grid`. Refuses a folder of another grid:
-    /// its `grid.json` differs, or its rows name runs this grid lacks.
-    pub fn open(dir: &Path, grid: &Grid) -> Result<Opened, StoreError> {
-        let lock = lock_folder(dir)?;
+    /// Opens the folder held by `lock` for `grid`. Refuses a folder of another
+    /// grid: its `grid.json` differs, or its rows name runs this grid lacks.
+    pub fn open(lock: FolderLock, grid: &Grid) -> Result<Opened, StoreError> {
+        let FolderLock { file: lock, dir } = lock;
+        let dir = dir.as_path();
         let fingerprint = grid.fingerprint();
         let ids: BTreeSet<String> = grid.runs().iter().map(RunSpec::id).collect();
         let grid_path = dir.join("grid.json");
