@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use psps::Trajectory;
-use psps_sim::rice::{rollout, RolloutOptions};
+use psps_sim::rice::RolloutOptions;
 
 use crate::exit::{bad_input, internal};
 use crate::scene;
@@ -85,12 +85,15 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
     let opts = RolloutOptions {
         attempt: "eval".into(),
         perturb_seed: (args.seed != 0).then_some(args.seed),
-        #[cfg(feature = "rerun")]
-        rerun: rec.as_ref(),
         ..RolloutOptions::default()
     };
-    let record = rollout(&settled, &traj, &opts).map_err(|e| bad_input(format!("{shown}: {e}")))?;
-    drop(opts);
+    #[cfg(feature = "rerun")]
+    let mut observer = psps_sim::rerun_log::RerunObserver::new(rec.as_ref());
+    #[cfg(not(feature = "rerun"))]
+    let mut observer = psps_sim::rice::NoObserver;
+    let record = psps_sim::rice::rollout_observed(&settled, &traj, &opts, &mut observer)
+        .map_err(|e| bad_input(format!("{shown}: {e}")))?;
+    drop(observer);
     #[cfg(feature = "rerun")]
     if let (Some(r), Some(p)) = (rec, &args.rerun) {
         crate::rrd::close(r, p)?;

@@ -18,9 +18,7 @@
 use std::collections::BTreeMap;
 
 use psps::{Query, Teacher, TeacherError, Trajectory, Verdict};
-use psps_sim::rice::{
-    rollout, RiceScene, RolloutOptions, RolloutRecord, RolloutSummary, SettledScene,
-};
+use psps_sim::rice::{RiceScene, RolloutOptions, RolloutRecord, RolloutSummary, SettledScene};
 use serde::Serialize;
 
 /// Relative agreement the particle mass and the scale reading must reach at
@@ -212,12 +210,14 @@ impl<'a> ScaleOracle<'a> {
             attempt: label,
             perturb_seed,
             settle: true,
-            #[cfg(feature = "rerun")]
-            rerun: self.rerun,
             ..RolloutOptions::default()
         };
-        let rec =
-            rollout(&self.settled, traj, &opts).map_err(|e| ScaleError::Rollout(e.to_string()))?;
+        #[cfg(feature = "rerun")]
+        let mut observer = psps_sim::rerun_log::RerunObserver::new(self.rerun);
+        #[cfg(not(feature = "rerun"))]
+        let mut observer = psps_sim::rice::NoObserver;
+        let rec = psps_sim::rice::rollout_observed(&self.settled, traj, &opts, &mut observer)
+            .map_err(|e| ScaleError::Rollout(e.to_string()))?;
         let s = rec.summary();
         Ok((rec, s))
     }

@@ -6,13 +6,18 @@
 //! `cargo bench -p psps-sim --bench rollout [-- --bias [--seeds N]] [-- --scene PATH]`
 //! `cargo bench -p psps-sim --bench rollout -- --demo-only --freeze off --repeat 7`: the
 //! demo rollout's realtime factor, median and spread over identical rollouts
-//! (the same bits each time; only the machine varies).
+//! (the same bits each time; only the machine varies). Every rollout is
+//! followed by a plain rapier world stepping the same grains along the same
+//! motion for the same steps; "normalized" is the rollout's wall time over
+//! that one's (1.0: the robot, the bookkeeping and the contact laws cost
+//! nothing beyond rapier itself).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use psps_sim::rice::{
-    rollout, rollout_spoon_path, RiceScene, RolloutOptions, RolloutRecord, SceneConfig, SpoonPath,
+    plain_rapier_wall_s, rollout, rollout_spoon_path, Motion, RiceScene, RolloutOptions,
+    RolloutRecord, SceneConfig, SettledScene, SpoonPath,
 };
 
 fn phases(rec: &RolloutRecord, cuts: &[(f64, &str)], n: usize, rate: f64) {
@@ -81,8 +86,51 @@ fn report_cpu(rec: &RolloutRecord, cpu_s: Option<f64>) {
     }
 }
 
+/// The rollout's wall time over that of a plain rapier world stepping the
+/// same grains, driven along the same motion, for the same steps, measured
+/// right after it (machine noise mostly cancels in the ratio).
+fn report_normalized(settled: &SettledScene, motion: Motion<'_>, rec: &RolloutRecord) -> f64 {
+    let steps = rec.timings.trajectory_steps + rec.timings.settle_steps;
+    let plain = plain_rapier_wall_s(settled, motion, steps).unwrap();
+    println!(
+        "  normalized: x{:.3} (rollout wall {:.3} s / plain rapier {:.3} s for the same {} steps; plain realtime x{:.2})",
+        rec.wall_time_s / plain,
+        rec.wall_time_s,
+        plain,
+        steps,
+        rec.sim_time_s / plain
+    );
+    rec.wall_time_s / plain
+}
+
+/// A fingerprint of the record's bits: every sample's region masses and
+/// scale reading, and the final grain positions (equal fingerprints: the
+/// same rollout, bit for bit).
+fn fingerprint(rec: &RolloutRecord) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for (m, s) in rec.samples.masses.iter().zip(&rec.samples.scale_target_g) {
+        for v in [
+            m.spoon_g, m.target_g, m.source_g, m.table_g, m.floor_g, m.air_g, m.lost_g, *s,
+        ] {
+            v.to_bits().hash(&mut h);
+        }
+    }
+    for p in &rec.final_positions {
+        for v in p {
+            v.to_bits().hash(&mut h);
+        }
+    }
+    h.finish()
+}
+
 fn report(label: &str, rec: &RolloutRecord, cuts: &[(f64, &str)], rate: f64) {
     let s = rec.summary();
+    println!(
+        "{label}: fingerprint {:016x} over {} samples (masses, scale, final positions)",
+        fingerprint(rec),
+        rec.samples.t.len()
+    );
     println!(
         "{label}: sim {:.2} s ({:.2} trajectory + {:.2} settle), wall {:.3} s => realtime x{:.2}; physics {:.3} s, bookkeeping {:.3} s, restore {:.4} s",
         rec.sim_time_s,
@@ -212,6 +260,7 @@ fn main() {
         let (rec, cpu) = cpu_timed(|| rollout_spoon_path(&settled, &path, &opts).unwrap());
         report(&format!("spoon path, freeze {freeze}"), &rec, &cuts, rate);
         report_cpu(&rec, cpu);
+        let _ = report_normalized(&settled, Motion::SpoonPath(&path), &rec);
     }
     if let (false, Ok(_), Some(demo)) = (path_only, &full, scene.demo()) {
         let d = demo.duration();
@@ -228,6 +277,7 @@ fn main() {
             let (rec, cpu) = cpu_timed(|| rollout(&settled, demo, &opts).unwrap());
             report(&format!("demo, freeze {freeze}"), &rec, &cuts, rate);
             report_cpu(&rec, cpu);
+            let mut norm = vec![report_normalized(&settled, Motion::Joints(demo), &rec)];
             if repeat > 1 {
                 // The same rollout again (same bits): only the time varies, with the machine.
                 let mut rt = vec![rec.sim_time_s / rec.wall_time_s];
@@ -239,13 +289,18 @@ fn main() {
                         "a repeated rollout must give the same bits"
                     );
                     rt.push(r.sim_time_s / r.wall_time_s);
+                    norm.push(report_normalized(&settled, Motion::Joints(demo), &r));
                 }
                 rt.sort_by(f64::total_cmp);
+                norm.sort_by(f64::total_cmp);
                 println!(
-                    "  realtime over {repeat} identical rollouts: median x{:.2}, min x{:.2}, max x{:.2}",
+                    "  realtime over {repeat} identical rollouts: median x{:.2}, min x{:.2}, max x{:.2}; normalized median x{:.3}, min x{:.3}, max x{:.3}",
                     rt[rt.len() / 2],
                     rt[0],
-                    rt[rt.len() - 1]
+                    rt[rt.len() - 1],
+                    norm[norm.len() / 2],
+                    norm[0],
+                    norm[norm.len() - 1]
                 );
             }
             if args.iter().any(|a| a == "--dump") {

@@ -19,7 +19,7 @@ use crate::rice::config::SceneConfig;
 use crate::rice::geometry::{Piece, SceneGeometry};
 use crate::rice::record::RegionMasses;
 use crate::rice::regions::Region;
-use crate::rice::rollout::KinPart;
+use crate::rice::rollout::{KinPart, RolloutFrame, RolloutObserver, RolloutStart};
 
 fn quat(iso: &Isometry3<f64>) -> Quaternion {
     let q = iso.rotation.quaternion();
@@ -292,5 +292,61 @@ impl<'a> RolloutLogger<'a> {
             )),
         );
         self.check(r);
+    }
+}
+
+/// Logs rollouts into a recording (or nowhere, with `None`): the
+/// [`RolloutObserver`] that starts a [`RolloutLogger`] for each rollout it
+/// observes (attempt paths `attempt/<label>/...`).
+pub struct RerunObserver<'a> {
+    rec: Option<&'a RecordingStream>,
+    logger: Option<RolloutLogger<'a>>,
+    errors: usize,
+}
+
+impl<'a> RerunObserver<'a> {
+    /// An observer logging into `rec` (`None`: a no-op).
+    pub fn new(rec: Option<&'a RecordingStream>) -> Self {
+        RerunObserver {
+            rec,
+            logger: None,
+            errors: 0,
+        }
+    }
+
+    /// Logging calls that failed, over the finished rollouts.
+    pub fn errors(&self) -> usize {
+        self.errors
+    }
+}
+
+impl RolloutObserver for RerunObserver<'_> {
+    fn start(&mut self, s: &RolloutStart<'_>) {
+        if let Some(rec) = self.rec {
+            let scene = s.scene;
+            self.logger = Some(RolloutLogger::new(
+                rec,
+                s.attempt,
+                scene.geometry(),
+                s.parts,
+                scene.config(),
+            ));
+        }
+    }
+
+    fn frame(&mut self, f: &RolloutFrame<'_>) {
+        if let Some(l) = self.logger.as_mut() {
+            let (pos, reg) = f.live_grains();
+            l.frame(
+                f.t, f.poses, &pos, &reg, f.radius, f.masses, f.scale_g, &f.bowl,
+            );
+        }
+    }
+
+    fn finish(&mut self, sim_time_s: f64, masses: &RegionMasses) {
+        if let Some(mut l) = self.logger.take() {
+            l.finish(sim_time_s, masses);
+            self.errors += l.errors();
+        }
     }
 }

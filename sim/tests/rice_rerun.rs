@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use psps_sim::rice::{rollout_spoon_path, RiceScene, RolloutOptions, SceneConfig, SpoonPath};
+use psps_sim::rice::{RiceScene, RolloutOptions, SceneConfig, SpoonPath};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::{Points3D, Scalars};
@@ -45,10 +45,14 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
     for label in ["a1", "a2"] {
         let opts = RolloutOptions {
             attempt: label.into(),
-            rerun: Some(&rec),
             ..Default::default()
         };
-        records.push(rollout_spoon_path(&settled, &spath, &opts).unwrap());
+        let mut observer = psps_sim::rerun_log::RerunObserver::new(Some(&rec));
+        records.push(
+            psps_sim::rice::rollout_spoon_path_observed(&settled, &spath, &opts, &mut observer)
+                .unwrap(),
+        );
+        assert_eq!(observer.errors(), 0);
     }
     drop(rec);
     let chunks = chunks(&file);

@@ -268,11 +268,12 @@ fn the_rollout_simulates_the_mesh_link() {
             .unwrap();
         let opts = RolloutOptions {
             settle: false,
-            rerun: Some(&rr),
             ..Default::default()
         };
-        rollout(&settled, &short, &opts).unwrap();
-        drop(opts);
+        let mut observer = psps_sim::rerun_log::RerunObserver::new(Some(&rr));
+        psps_sim::rice::rollout_observed(&settled, &short, &opts, &mut observer).unwrap();
+        assert_eq!(observer.errors(), 0);
+        drop(observer);
         drop(rr);
         let reader = std::io::BufReader::new(std::fs::File::open(&file).unwrap());
         let mut corners = Vec::new();

@@ -23,6 +23,10 @@ pub mod world;
 pub use config::{FoodConfig, SceneConfig, SceneError};
 pub use record::{RegionMasses, RolloutRecord, RolloutSummary};
 pub use regions::Region;
-pub use rollout::{rollout, rollout_spoon_path, RolloutError, RolloutOptions};
+pub use rollout::{
+    plain_rapier_wall_s, rollout, rollout_observed, rollout_spoon_path,
+    rollout_spoon_path_observed, Motion, NoObserver, RolloutError, RolloutFrame, RolloutObserver,
+    RolloutOptions, RolloutStart,
+};
 pub use spoon::{SpoonKey, SpoonPath};
 pub use world::{RiceScene, SettleReport, SettledScene};
