@@ -89,6 +89,12 @@ pub fn outcome_row(o: &SearchOutcome, final_mass_g: Option<f64>) -> RunOutcome {
         successes,
         final_mass_g,
         error: None,
+        budget_misses: o
+            .history
+            .iter()
+            .filter(|r| r.budget_miss.is_some())
+            .map(|r| r.iteration + 1)
+            .collect(),
     }
 }
 
@@ -133,4 +139,59 @@ fn search(
     teacher: &mut dyn Teacher,
 ) -> Result<SearchOutcome, String> {
     psps::search(demo, cfg, schedule, teacher, &mut |_| {}).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use psps::{IterationRecord, Verdict};
+
+    /// Issue 12: a sweep row names the queries whose candidate missed the
+    /// smoother's budget (and has no such field when none did); its cost
+    /// ratio is null for a zero learned cost, as in `psps run`.
+    #[test]
+    fn rows_carry_budget_misses_and_a_null_ratio_for_a_zero_cost() {
+        let t = Trajectory::from_columns(
+            vec![0.0, 1.0, 2.0, 3.0],
+            vec!["q".into()],
+            vec![vec![0.0, 1.0, 0.0, 1.0]],
+            "<test>",
+        )
+        .unwrap();
+        let record = |iteration: usize, miss: Option<&str>, fd_cost: f64| IterationRecord {
+            iteration,
+            delta: 0.1,
+            candidate: t.clone(),
+            cost: 1.0,
+            fd_cost,
+            distance: 0.04,
+            budget: 0.04,
+            lambda: 1.0,
+            budget_miss: miss.map(String::from),
+            verdict: Verdict::success(),
+            bracket: (0.1, None),
+        };
+        let mut o = SearchOutcome {
+            best: t.clone(),
+            best_delta: Some(0.1),
+            bracket: (0.1, None),
+            history: vec![record(0, None, 2.0), record(1, Some("D misses"), 2.0)],
+            demo_cost: 4.0,
+            demo_fd_cost: 8.0,
+            stopped: None,
+        };
+        let row = outcome_row(&o, None);
+        assert_eq!(row.budget_misses, vec![2]);
+        assert_eq!(row.cost_ratio, Some(4.0));
+        let json = serde_json::to_value(&row).unwrap();
+        assert_eq!(json["budget_misses"], serde_json::json!([2]));
+        o.history[1].budget_miss = None;
+        o.history[1].fd_cost = 0.0;
+        let row = outcome_row(&o, None);
+        assert!(row.budget_misses.is_empty());
+        assert_eq!(row.cost_ratio, None);
+        let json = serde_json::to_value(&row).unwrap();
+        assert!(json.get("budget_misses").is_none(), "{json}");
+        assert!(json["cost_ratio"].is_null());
+    }
 }

@@ -273,6 +273,7 @@ mod tests {
             id: params.id(),
             params,
             result: RunOutcome {
+                budget_misses: Vec::new(),
                 deltas: vec![1.0],
                 successes: vec![true],
                 bracket_lo: 1.0,

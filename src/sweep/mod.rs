@@ -261,6 +261,14 @@ pub fn sweep(args: &SweepArgs, exec: &dyn Executor) -> Result<SweepReport, Sweep
                 result,
             };
             store.append(&row, t0.elapsed().as_secs_f64())?;
+            if !row.result.budget_misses.is_empty() {
+                eprintln!(
+                    "sweep: warning: run {} ({}): the smoother missed its budget at query(ies) {:?} (the row's budget_misses)",
+                    row.id,
+                    row.params.canonical(),
+                    row.result.budget_misses
+                );
+            }
             progress.tick(&row);
             Ok(())
         })
@@ -316,6 +324,7 @@ impl RunOutcome {
             queries_to_first_failure: None,
             final_mass_g: None,
             error: Some(error),
+            budget_misses: Vec::new(),
         }
     }
 }
@@ -353,11 +362,16 @@ impl Progress {
         let what = match &row.result.error {
             Some(e) => format!("error: {e}"),
             None => format!(
-                "cost ratio {}, {} failure(s)",
+                "cost ratio {}, {} failure(s){}",
                 row.result
                     .cost_ratio
                     .map_or("inf".into(), |r| format!("{r:.2}")),
-                row.result.failures
+                row.result.failures,
+                if row.result.budget_misses.is_empty() {
+                    ""
+                } else {
+                    "; the smoother missed its budget"
+                }
             ),
         };
         match &self.bar {

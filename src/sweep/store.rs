@@ -52,6 +52,10 @@ pub struct RunOutcome {
     pub final_mass_g: Option<f64>,
     /// Set when the run could not complete; the other fields are then empty.
     pub error: Option<String>,
+    /// 1-based queries whose candidate missed the smoother's budget
+    /// (`psps::Smoothed::budget_miss`); absent from the JSON when none did.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub budget_misses: Vec<usize>,
 }
 
 /// One line of `runs.jsonl`.
