@@ -88,6 +88,11 @@ pub struct PrecheckArgs {
     #[arg(long, value_name = "RAD", default_value_t = precheck::DEFAULT_FIND_MAX_RESOLUTION, requires = "find_max")]
     pub resolution: f64,
 
+    /// How the candidate of --delta (and of --find-max) is made: the same flags as `psps run`,
+    /// so that the pre-check sees the candidate that run executes.
+    #[command(flatten)]
+    pub candidate: crate::run::CandidateArgs,
+
     /// Bring your own URDF (instead of the scene's).
     #[command(flatten)]
     pub urdf: crate::bridge::UrdfArgs,
@@ -114,6 +119,7 @@ pub fn execute(args: &PrecheckArgs) -> Result<u8> {
             "psps precheck: give --delta D, --traj FILE or --find-max",
         ));
     }
+    let factory = args.candidate.factory()?;
     let loc = scene::locate(&args.scene)?;
     let robot = args.urdf.robot_model()?;
     let s =
@@ -130,7 +136,7 @@ pub fn execute(args: &PrecheckArgs) -> Result<u8> {
         .map_err(|e| bad_input(format!("--scene {}: {e}", args.scene)))?;
     if args.find_max {
         let f = pc
-            .find_max_delta(args.resolution)
+            .find_max_delta(&factory, args.resolution)
             .map_err(|e| bad_input(e.to_string()))?;
         if args.json {
             println!("{}", serde_json::to_string_pretty(&f)?);
@@ -167,8 +173,8 @@ pub fn execute(args: &PrecheckArgs) -> Result<u8> {
     }
     let cand = match (&args.traj, args.delta) {
         (Some(path), _) => Trajectory::read(path)?,
-        (None, Some(d)) => pc
-            .candidate(d)
+        (None, Some(d)) => factory
+            .candidate(&s.demo, d)
             .map_err(|e| bad_input(format!("--delta {d}: {e}")))?,
         (None, None) => {
             return Err(bad_input(

@@ -12,8 +12,8 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use psps::{
-    Feedback, IterationRecord, PaperSchedule, Schedule, SearchConfig, SearchOutcome, SmootherKind,
-    Teacher, Trajectory,
+    CandidateFactory, Feedback, IterationRecord, PaperSchedule, Schedule, SearchConfig,
+    SearchOutcome, SmootherKind, Teacher, Trajectory,
 };
 use psps_oracles::geometric::GeometricOracle;
 use psps_sim::feeding2d::{self, Scene2d, World2d};
@@ -98,14 +98,9 @@ pub struct RunArgs {
     #[arg(long, default_value_t = psps::feedback::DEFAULT_GAIN, value_name = "GAIN")]
     pub feedback_gain: f64,
 
-    /// Inner-step minimizer.
-    #[arg(long, value_enum, default_value_t = SmootherArg::Spline)]
-    pub smoother: SmootherArg,
-
-    /// Weight of the first and last waypoint in the distance D (> 0; the paper's 1000 pins start
-    /// and end).
-    #[arg(long, default_value_t = psps::distance::DEFAULT_ENDPOINT_WEIGHT, value_name = "W")]
-    pub endpoint_weight: f64,
+    /// How candidates are made (`--smoother`, `--endpoint-weight`).
+    #[command(flatten)]
+    pub candidate: CandidateArgs,
 
     /// Output folder [default: out/<scene name>/].
     #[arg(long, value_name = "DIR")]
@@ -165,6 +160,47 @@ pub struct RunArgs {
     pub physics: crate::run_rice::PhysicsArgs,
 }
 
+/// `--smoother`, `--endpoint-weight`: how the candidates are made from the
+/// demonstration (the task's one candidate factory, shared by the search and
+/// the pre-check).
+#[derive(Debug, Clone, Copy, Args)]
+pub struct CandidateArgs {
+    /// Inner-step minimizer.
+    #[arg(long, value_enum, default_value_t = SmootherArg::Spline)]
+    pub smoother: SmootherArg,
+
+    /// Weight of the first and last waypoint in the distance D (> 0; the paper's 1000 pins start
+    /// and end).
+    #[arg(long, default_value_t = psps::distance::DEFAULT_ENDPOINT_WEIGHT, value_name = "W")]
+    pub endpoint_weight: f64,
+}
+
+impl CandidateArgs {
+    /// The candidate factory; a bad `--endpoint-weight` is bad input naming the flag.
+    pub fn factory(&self) -> Result<CandidateFactory> {
+        CandidateFactory::new(
+            self.smoother.into(),
+            psps::DistanceConfig {
+                endpoint_weight: self.endpoint_weight,
+                ..psps::DistanceConfig::default()
+            },
+        )
+        .map_err(flag_error)
+    }
+
+    /// The flags that reproduce this factory, for messages (empty for the defaults).
+    pub fn flags(&self) -> String {
+        let mut f = String::new();
+        if self.smoother != SmootherArg::Spline {
+            f.push_str(" --smoother discrete");
+        }
+        if self.endpoint_weight != psps::distance::DEFAULT_ENDPOINT_WEIGHT {
+            f.push_str(&format!(" --endpoint-weight {}", self.endpoint_weight));
+        }
+        f
+    }
+}
+
 /// A validated run configuration (units of delta: the scene's, px or rad).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RunConfig {
@@ -185,15 +221,24 @@ pub struct RunConfig {
 }
 
 impl RunConfig {
-    /// The search configuration.
-    pub fn search_config(&self) -> SearchConfig {
-        SearchConfig {
-            iterations: self.iterations,
+    /// The candidate factory: the smoother and the distance weights.
+    pub fn factory(&self) -> CandidateFactory {
+        CandidateFactory {
             smoother: self.smoother,
             distance: psps::DistanceConfig {
                 endpoint_weight: self.endpoint_weight,
                 ..psps::DistanceConfig::default()
             },
+        }
+    }
+
+    /// The search configuration (its candidates from [`Self::factory`]).
+    pub fn search_config(&self) -> SearchConfig {
+        let f = self.factory();
+        SearchConfig {
+            iterations: self.iterations,
+            smoother: f.smoother,
+            distance: f.distance,
             feedback: self.feedback,
         }
     }
@@ -372,8 +417,8 @@ pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
         growth: args.growth,
         split: args.split,
         feedback,
-        smoother: args.smoother.into(),
-        endpoint_weight: args.endpoint_weight,
+        smoother: args.candidate.smoother.into(),
+        endpoint_weight: args.candidate.endpoint_weight,
     };
     cfg.search_config().validate().map_err(flag_error)?;
     cfg.schedule()?;

@@ -62,10 +62,24 @@ pub struct RiceSummary {
     pub trials: usize,
     /// Every rollout the oracle ran, the demonstration's first.
     pub rollouts: Vec<Attempt>,
+    /// The safety pre-check of the delta0 candidate (null with --skip-precheck).
+    pub precheck: Option<PrecheckSummary>,
     /// Wall time of settling the pile (s).
     pub settle_wall_time_s: f64,
     /// Simulated seconds per wall second over all rollouts.
     pub realtime_factor: f64,
+}
+
+/// What the run's pre-check checked, in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PrecheckSummary {
+    /// The delta of the checked candidate (rad): the schedule's delta0.
+    pub delta: f64,
+    /// The checked candidate's id: the first iteration's `candidate_id` in
+    /// `verdicts.jsonl` (the same trajectory, from the same factory).
+    pub candidate_id: String,
+    /// Whether every check passed (the run stops before any rollout if not).
+    pub safe: bool,
 }
 
 /// Loads the demonstration of a rice-serving run: `--demo` or the scene's.
@@ -185,6 +199,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         }
     );
 
+    let mut precheck = None;
     if opts.skip_precheck {
         println!("  pre-check of delta0 skipped (--skip-precheck)");
     } else {
@@ -200,18 +215,26 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
             &psps_oracles::precheck::PrecheckLimits::default(),
         )
         .map_err(|e| bad_input(format!("pre-check: {e}")))?;
-        let cand = pc
-            .candidate(cfg.delta0)
+        // The run's own factory: the pre-checked candidate is the one executed first.
+        let cand = cfg
+            .factory()
+            .candidate(&demo, cfg.delta0)
             .map_err(|e| internal("pre-check: computing the delta0 candidate", e))?;
         let report = pc
             .check(&cand)
             .map_err(|e| bad_input(format!("pre-check: {e}")))?;
+        precheck = Some(PrecheckSummary {
+            delta: cfg.delta0,
+            candidate_id: report.candidate_id.clone(),
+            safe: report.safe,
+        });
         if !report.safe {
             eprintln!(
-                "pre-check of the delta0 = {} rad candidate FAILED: not running it (use --skip-precheck to run anyway; `psps precheck --scene {} --delta {}` for the report):",
+                "pre-check of the delta0 = {} rad candidate FAILED: not running it (use --skip-precheck to run anyway; `psps precheck --scene {} --delta {}{}` for the report):",
                 cfg.delta0,
                 loc.name,
-                cfg.delta0
+                cfg.delta0,
+                args.candidate.flags()
             );
             for l in report.lines() {
                 eprintln!("  {l}");
@@ -406,6 +429,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         seed: opts.seed,
         trials: opts.trials,
         rollouts: attempts,
+        precheck,
         settle_wall_time_s: settle_wall,
         realtime_factor: if wall_s > 0.0 { sim_s / wall_s } else { 0.0 },
     };

@@ -131,3 +131,84 @@ fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
         "same seed, same summary.json (wall times aside)"
     );
 }
+
+/// The first line of `dir/verdicts.jsonl`, parsed.
+fn first_verdict(dir: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("verdicts.jsonl")).unwrap();
+    serde_json::from_str(text.lines().next().expect("one verdict")).unwrap()
+}
+
+/// Regression (issue 12): `psps run --smoother discrete` or `--endpoint-weight 1`
+/// pre-checked a candidate made with the default weights and the spline
+/// smoother, not the one it then executed. The pre-check must see, bit for
+/// bit, the candidate of the run's first iteration (also under temporal
+/// feedback), and that candidate must be the run's factory's, recomputed here
+/// from the demo.
+#[test]
+fn precheck_sees_bit_for_bit_the_candidate_the_run_executes() {
+    use psps::{CandidateFactory, DistanceConfig, SmootherKind, Trajectory};
+    let d = tmp();
+    let scene = reduced_scene(d.path(), 1000);
+    let demo =
+        Trajectory::read(&crate::util::repo().join("assets/demos/rice-serving.csv")).unwrap();
+    let delta0 = 0.05;
+    let own = CandidateFactory {
+        smoother: SmootherKind::Discrete,
+        distance: DistanceConfig {
+            endpoint_weight: 1.0,
+            ..DistanceConfig::default()
+        },
+    };
+    let default_id = CandidateFactory::default()
+        .candidate(&demo, delta0)
+        .unwrap()
+        .content_hash();
+    let own_id = own.candidate(&demo, delta0).unwrap().content_hash();
+    assert_ne!(
+        own_id, default_id,
+        "the two factories must differ for this test to mean anything"
+    );
+    let cases: [(&str, &[&str], &str); 2] = [
+        (
+            "discrete-w1",
+            &["--smoother", "discrete", "--endpoint-weight", "1"],
+            &own_id,
+        ),
+        ("temporal", &["--feedback", "temporal"], &default_id),
+    ];
+    for (name, extra, want_id) in cases {
+        let out = d.path().join(name);
+        let mut args = vec![
+            "run",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--iterations",
+            "1",
+            "--delta0",
+            "0.05",
+            "--no-rerun",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = psps(d.path(), &args);
+        assert_eq!(
+            o.code, 0,
+            "{name}: stdout: {}\nstderr: {}",
+            o.stdout, o.stderr
+        );
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let checked = &s["precheck"];
+        assert_eq!(checked["safe"], true, "{name}: {checked}");
+        assert_eq!(checked["delta"].as_f64(), Some(delta0), "{name}");
+        let executed = first_verdict(&out);
+        assert_eq!(executed["delta"].as_f64(), Some(delta0), "{name}");
+        assert_eq!(
+            checked["candidate_id"], executed["candidate_id"],
+            "{name}: the pre-checked candidate is not the executed one"
+        );
+        assert_eq!(executed["candidate_id"].as_str(), Some(want_id), "{name}");
+    }
+}

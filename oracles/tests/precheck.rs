@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use psps::Trajectory;
+use psps::{CandidateFactory, Trajectory};
 use psps_oracles::precheck::{Check, PrecheckLimits, PrecheckReport, PrecheckScene, Prechecker};
 
 fn scene_path() -> PathBuf {
@@ -56,9 +56,9 @@ fn demo_passes_every_check() {
 
 #[test]
 fn default_candidate_passes_and_timing() {
-    let (_s, pc) = setup();
+    let (s, pc) = setup();
     let t = Instant::now();
-    let cand = pc.candidate(0.1).unwrap();
+    let cand = CandidateFactory::default().candidate(&s.demo, 0.1).unwrap();
     let r = pc.check(&cand).unwrap();
     let dt = t.elapsed().as_secs_f64();
     show("delta 0.1", &r);
@@ -230,12 +230,53 @@ fn jump_through_the_table_between_clear_waypoints_fails_table() {
 
 #[test]
 fn find_max_brackets_a_safe_delta() {
-    let (_s, pc) = setup();
-    let f = pc.find_max_delta(0.01).unwrap();
+    let (s, pc) = setup();
+    let factory = CandidateFactory::default();
+    let f = pc.find_max_delta(&factory, 0.01).unwrap();
     eprintln!("{f:?}");
-    if let (Some(lo), Some(hi)) = (f.max_safe_delta, f.min_unsafe_delta) {
-        assert!(hi - lo <= 0.01 + 1e-12);
-        assert!(pc.is_safe(&pc.candidate(lo).unwrap()).unwrap().0);
-        assert!(!pc.is_safe(&pc.candidate(hi).unwrap()).unwrap().0);
+    let safe = |d: f64| {
+        pc.is_safe(&factory.candidate(&s.demo, d).unwrap())
+            .unwrap()
+            .0
+    };
+    let lo = f
+        .max_safe_delta
+        .expect("the shipped demo is safe, so some delta is");
+    assert!(safe(lo), "the reported largest safe delta {lo} is unsafe");
+    match f.min_unsafe_delta {
+        Some(hi) => {
+            assert!(lo < hi && hi - lo <= 0.01 + 1e-12, "bracket [{lo}, {hi}]");
+            assert!(!safe(hi), "the reported first unsafe delta {hi} is safe");
+        }
+        None => assert_eq!(
+            lo, f.line_delta,
+            "no unsafe delta: the straight line is safe"
+        ),
     }
+    assert!(f.line_delta > 0.0 && f.line_delta >= lo);
+}
+
+/// Regression (issue 12): the pre-check once made its own candidates with the
+/// default weights and the spline smoother, whatever the run used. Its
+/// straight-line limit and probes must come from the factory it is given.
+#[test]
+fn find_max_uses_the_given_candidate_factory() {
+    let (s, pc) = setup();
+    let own = CandidateFactory::new(
+        psps::SmootherKind::Discrete,
+        psps::DistanceConfig {
+            endpoint_weight: 1.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // a coarse resolution: only the limit and the first probes matter here
+    let f = pc.find_max_delta(&own, 1.0).unwrap();
+    let line = own.line_delta(&s.demo).unwrap();
+    assert_eq!(f.line_delta.to_bits(), line.to_bits());
+    let default_line = CandidateFactory::default().line_delta(&s.demo).unwrap();
+    assert_ne!(
+        line, default_line,
+        "endpoint weight 1 and 1000 give different straight lines"
+    );
 }

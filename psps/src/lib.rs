@@ -16,7 +16,8 @@ pub use distance::{budget, distance, rms_deviation, weights, DistanceConfig};
 pub use feedback::Feedback;
 pub use schedule::{PaperSchedule, ProbabilisticBisection, Schedule};
 pub use search::{
-    candidate, search, ConfigError, IterationRecord, SearchConfig, SearchError, SearchOutcome,
+    candidate, search, CandidateFactory, ConfigError, IterationRecord, SearchConfig, SearchError,
+    SearchOutcome,
 };
 pub use smooth::{CubicSpline, SmoothError, Smoothed, SmootherKind};
 pub use teacher::{Query, Teacher, TeacherError, Verdict};

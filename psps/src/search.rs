@@ -5,7 +5,7 @@
 //! The loop, the stopping rules and the observer live here; the schedule, the
 //! inner solver and the teacher are separate pieces (the argmin pattern).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::cost::{Cost, FdRoughness, SplineRoughness};
 use crate::distance::{self, DistanceConfig};
@@ -235,6 +235,81 @@ pub fn candidate(
     Ok((traj, sm))
 }
 
+/// How a task makes its candidates from the demonstration: the distance
+/// weights (endpoint weight, trapezoid rule) and the inner-step smoother.
+///
+/// The search ([`SearchConfig::factory`]), the safety pre-check, sweeps and
+/// `psps compare` all take their candidates from one of these, so the
+/// trajectory that is pre-checked is, bit for bit, the one that is executed.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct CandidateFactory {
+    /// The inner step's minimizer (default: the natural cubic smoothing spline).
+    pub smoother: SmootherKind,
+    /// The weights of `D` (default: endpoint weight 1000, `w_i = 1` inside).
+    pub distance: DistanceConfig,
+}
+
+impl CandidateFactory {
+    /// A validated factory; an error names `endpoint_weight`.
+    pub fn new(smoother: SmootherKind, distance: DistanceConfig) -> Result<Self, ConfigError> {
+        distance.validate()?;
+        Ok(Self { smoother, distance })
+    }
+
+    /// The base weights `w_i` of `demo`'s waypoints (see [`distance::weights`]).
+    pub fn weights(&self, demo: &Trajectory) -> Vec<f64> {
+        distance::weights(demo.times(), &self.distance)
+    }
+
+    /// The candidate for `delta` (rad or px, RMS per waypoint; finite, >= 0)
+    /// with the base weights: what the search asks first, before any
+    /// temporal feedback raised a weight.
+    pub fn candidate(&self, demo: &Trajectory, delta: f64) -> Result<Trajectory, SearchError> {
+        self.candidate_with(demo, delta, &self.weights(demo))
+            .map(|(t, _)| t)
+    }
+
+    /// The candidate for `delta` with explicit `weights` (length n; the
+    /// search passes the weights that temporal feedback raised), and the
+    /// smoother's result.
+    pub fn candidate_with(
+        &self,
+        demo: &Trajectory,
+        delta: f64,
+        weights: &[f64],
+    ) -> Result<(Trajectory, Smoothed), SearchError> {
+        candidate(demo, delta, weights, self.smoother)
+    }
+
+    /// The delta (rad or px) beyond which every candidate is the demo's
+    /// weighted least-squares straight line: `sqrt(D_line / n)` with the
+    /// base weights. The largest useful delta of a schedule or a pre-check.
+    pub fn line_delta(&self, demo: &Trajectory) -> Result<f64, SearchError> {
+        let sm = smooth::smooth(
+            demo.times(),
+            demo.channels(),
+            &self.weights(demo),
+            f64::INFINITY,
+            self.smoother,
+        )
+        .map_err(|source| SearchError::Smooth {
+            delta: f64::INFINITY,
+            source,
+        })?;
+        Ok((sm.distance / demo.len() as f64).sqrt())
+    }
+}
+
+impl SearchConfig {
+    /// The candidate factory of this configuration (its smoother and distance weights).
+    pub fn factory(&self) -> CandidateFactory {
+        CandidateFactory {
+            smoother: self.smoother,
+            distance: self.distance,
+        }
+    }
+}
+
 /// Runs Algorithm 1: `config.iterations` queries (fewer if the schedule
 /// stops or the teacher stops), calling `observer` after each verdict.
 ///
@@ -250,14 +325,14 @@ pub fn search(
     teacher: &mut dyn Teacher,
     observer: &mut dyn FnMut(&IterationRecord),
 ) -> Result<SearchOutcome, SearchError> {
-    let smoother = config.smoother;
+    let factory = config.factory();
     run(
         demo,
         config,
         schedule,
         teacher,
         observer,
-        &mut |delta, w| candidate(demo, delta, w, smoother),
+        &mut |delta, w| factory.candidate_with(demo, delta, w),
         &|t| (SplineRoughness.cost(t), FdRoughness.cost(t)),
     )
 }

@@ -41,15 +41,6 @@ fn search_config(spec: &RunSpec) -> SearchConfig {
     }
 }
 
-/// The largest useful delta: the RMS deviation of the least-squares line
-/// (past it every candidate is that line).
-pub fn line_delta(demo: &Trajectory, cfg: &SearchConfig) -> Result<f64, String> {
-    let w = psps::weights(demo.times(), &cfg.distance);
-    let (line, _) = psps::candidate(demo, f64::MAX.sqrt() / 1e3, &w, cfg.smoother)
-        .map_err(|e| e.to_string())?;
-    Ok(psps::rms_deviation(demo, &line, &w))
-}
-
 /// The schedule a run asks for.
 pub fn schedule_for(
     spec: &RunSpec,
@@ -59,7 +50,8 @@ pub fn schedule_for(
 ) -> Result<Box<dyn Schedule>, String> {
     Ok(match spec.schedule {
         ScheduleKind::Pbisect => {
-            let dmax = line_delta(demo, cfg)?;
+            // the largest useful delta: past it every candidate is the straight line
+            let dmax = cfg.factory().line_delta(demo).map_err(|e| e.to_string())?;
             Box::new(
                 ProbabilisticBisection::new(dmax, PBISECT_P)
                     .and_then(|s| s.with_first_query(delta0.min(dmax / 2.0)))

@@ -379,6 +379,10 @@ pub struct ExcludedPair {
 pub struct PrecheckReport {
     /// True when every check passes and the sampling was not capped.
     pub safe: bool,
+    /// The checked trajectory's id ([`Trajectory::content_hash`]): a run
+    /// records it, so that anyone can see the pre-checked candidate is the
+    /// one executed.
+    pub candidate_id: String,
     /// One result per check, in [`Check::ALL`] order.
     pub checks: Vec<CheckResult>,
     /// The trajectory's channels.
@@ -1353,6 +1357,7 @@ impl Prechecker {
         let safe = !capped && !failed_early && checks.iter().all(|c| c.passed);
         Ok(PrecheckReport {
             safe,
+            candidate_id: traj.content_hash(),
             checks,
             channels: traj.names().to_vec(),
             waypoints: traj.len(),
@@ -1394,43 +1399,18 @@ impl Prechecker {
         world
     }
 
-    /// The candidate of the PSPS inner step for `delta` (rad): the default
-    /// distance weights (endpoints 1000) and the spline smoother, as `psps
-    /// run` computes it.
-    pub fn candidate(&self, delta: f64) -> Result<Trajectory, PrecheckError> {
-        let w = psps::weights(self.demo.times(), &psps::DistanceConfig::default());
-        psps::candidate(&self.demo, delta, &w, psps::SmootherKind::Spline)
-            .map(|(t, _)| t)
-            .map_err(|e| PrecheckError::Candidate {
-                delta,
-                message: e.to_string(),
-            })
-    }
-
-    /// The delta (rad) beyond which the candidate is the demo's weighted
-    /// least-squares straight line.
-    pub fn line_delta(&self) -> Result<f64, PrecheckError> {
-        let w = psps::weights(self.demo.times(), &psps::DistanceConfig::default());
-        let sm = psps::smooth::smooth(
-            self.demo.times(),
-            self.demo.channels(),
-            &w,
-            f64::INFINITY,
-            psps::SmootherKind::Spline,
-        )
-        .map_err(|e| PrecheckError::Candidate {
-            delta: f64::INFINITY,
-            message: e.to_string(),
-        })?;
-        Ok((sm.distance / self.demo.len() as f64).sqrt())
-    }
-
     /// The largest delta (rad) whose candidate passes every check, by
     /// bisection between 0 (the demo) and the straight-line limit, to
     /// `resolution` (rad). Assumes that safety is lost once as delta grows
     /// (the candidates move away from the demo continuously); the probes
-    /// are listed so that a researcher can see it.
-    pub fn find_max_delta(&self, resolution: f64) -> Result<FindMaxReport, PrecheckError> {
+    /// are listed so that a researcher can see it. The candidates come from
+    /// `factory`, the one the run uses (its smoother and distance weights),
+    /// with the base weights.
+    pub fn find_max_delta(
+        &self,
+        factory: &psps::CandidateFactory,
+        resolution: f64,
+    ) -> Result<FindMaxReport, PrecheckError> {
         if !(resolution.is_finite() && resolution > 0.0) {
             return Err(PrecheckError::BadLimit {
                 field: "resolution",
@@ -1438,10 +1418,18 @@ impl Prechecker {
             });
         }
         let start = Instant::now();
-        let line = self.line_delta()?;
+        let candidate_error = |delta: f64, e: psps::SearchError| PrecheckError::Candidate {
+            delta,
+            message: e.to_string(),
+        };
+        let line = factory
+            .line_delta(&self.demo)
+            .map_err(|e| candidate_error(f64::INFINITY, e))?;
         let mut probes = Vec::new();
         let probe = |delta: f64, probes: &mut Vec<DeltaProbe>| -> Result<bool, PrecheckError> {
-            let cand = self.candidate(delta)?;
+            let cand = factory
+                .candidate(&self.demo, delta)
+                .map_err(|e| candidate_error(delta, e))?;
             let (safe, failed) = self.is_safe(&cand)?;
             probes.push(DeltaProbe {
                 delta,
