@@ -7,6 +7,7 @@
 //! library. Exit codes and the error-to-code mapping: [`exit`].
 
 pub mod bridge;
+pub mod calibrate_cmd;
 pub mod compare;
 pub mod demo_cmd;
 pub mod eval_cmd;

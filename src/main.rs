@@ -7,7 +7,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use psps_bench::{
-    bridge, compare, demo_cmd, eval_cmd, exit, judge_cmd, precheck_cmd, run, smooth_cmd, sweep,
+    bridge, calibrate_cmd, compare, demo_cmd, eval_cmd, exit, judge_cmd, precheck_cmd, run,
+    smooth_cmd, sweep,
 };
 
 /// Physics-simulation test bench for Parameterized Similar Path Search (PSPS).
@@ -46,6 +47,10 @@ enum Command {
     Merge(sweep::merge::MergeArgs),
     /// Compare verdicts: a human's against the oracle (re-judged) or against another verdict file.
     Compare(compare::CompareArgs),
+    /// Calibration tests of a food preset at the scene's physics settings: angle of repose and
+    /// loose bulk density, measured against cited targets; writes calibrate.json, grains.csv
+    /// and the heap profile.
+    Calibrate(calibrate_cmd::CalibrateArgs),
     /// Turn a NAOqi / ROS joint_states / CSV recording into a demonstration CSV.
     Import(bridge::ImportArgs),
     /// Write a trajectory as a NAOqi Python script, NAOqi JSON, or CSV.
@@ -59,6 +64,7 @@ fn dispatch(cli: &Cli) -> anyhow::Result<u8> {
         Command::Judge(a) => judge_cmd::execute(a),
         Command::Demo2d(a) => demo_cmd::execute(a),
         Command::Eval(a) => eval_cmd::execute(a),
+        Command::Calibrate(a) => calibrate_cmd::execute(a),
         Command::Precheck(a) => precheck_cmd::execute(a),
         Command::Sweep(a) => sweep_cmd(a),
         Command::Merge(a) => sweep::merge::merge(a)

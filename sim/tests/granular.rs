@@ -1,4 +1,5 @@
-//! The rollout's observer hook.
+//! The rollout's observer hook, and (later slices) the granular contact laws,
+//! piles and calibration tests.
 
 use std::path::{Path, PathBuf};
 
@@ -73,3 +74,113 @@ fn observer_sees_every_sample_and_changes_no_bit() {
         .iter()
         .all(|&n| n <= 400 && n + seen.lost_particles >= 400));
 }
+
+/// The rice preset with the rolling-resistance law at `mu` instead of the
+/// angular damping.
+fn rolling_rice(mu: Option<f64>) -> RiceScene {
+    let path = scene_path();
+    let mut cfg = SceneConfig::from_file(&path).unwrap();
+    cfg.food = "rice".into();
+    let f = cfg.food_presets.get_mut("rice").unwrap();
+    if let Some(mu) = mu {
+        f.rolling_friction = Some(mu);
+        f.angular_damping = 0.0;
+    }
+    RiceScene::spoon_only(cfg, &path).unwrap()
+}
+
+#[test]
+fn rolling_law_needs_zero_angular_damping_and_names_the_field() {
+    let path = scene_path();
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "angular_damping = 4.0\n",
+        "angular_damping = 4.0\nrolling_friction = 0.2\n",
+    );
+    let e = SceneConfig::from_toml_str(&text, Path::new("x/scene.toml")).unwrap_err();
+    let m = e.to_string();
+    assert!(
+        m.contains("food_presets.rice.angular_damping") && m.contains("rolling_friction"),
+        "{m}"
+    );
+    let text = text.replace("angular_damping = 4.0\n", "angular_damping = 0.0\n");
+    let cfg = SceneConfig::from_toml_str(&text, Path::new("x/scene.toml")).unwrap();
+    assert_eq!(cfg.food_presets["rice"].rolling_friction, Some(0.2));
+    let bad = text.replace("rolling_friction = 0.2", "rolling_friction = -1");
+    let m = SceneConfig::from_toml_str(&bad, Path::new("x/scene.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(m.contains("food_presets.rice.rolling_friction"), "{m}");
+}
+
+#[test]
+fn rain_pile_pours_every_grain_same_bits_and_reports_its_fill() {
+    let path = scene_path();
+    let mut cfg = SceneConfig::from_file(&path).unwrap();
+    let grid = RiceScene::spoon_only(cfg.clone(), &path).unwrap().settle(0);
+    cfg.particles.pour = psps_sim::rice::config::Pour::Rain;
+    let rain_scene = RiceScene::spoon_only(cfg, &path).unwrap();
+    let rain = rain_scene.settle(0);
+    let again = rain_scene.settle(0);
+    let (g, r) = (
+        grid.report.fill_fraction.unwrap(),
+        rain.report.fill_fraction.unwrap(),
+    );
+    eprintln!(
+        "fill fraction: grid {g:.3}, rain {r:.3}; rain {:?}",
+        rain.report
+    );
+    assert_eq!(rain.report.particles, 1500, "every grain poured");
+    assert!(rain.report.settled, "the rain pile comes to rest");
+    // rapier's soft contacts let a deep pile overlap: both read above the
+    // 0.64 of random close packing (measured 0.83 grid, 0.86 rain), see notes/physics.md
+    assert!(
+        g > 0.3 && g < 1.0 && r > 0.3 && r < 1.0,
+        "fill fractions {g}, {r}"
+    );
+    let bits = |s: &psps_sim::rice::SettledScene| -> Vec<u64> {
+        s.grain_positions()
+            .iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect()
+    };
+    assert_eq!(bits(&rain), bits(&again), "same seed, same bits");
+}
+
+/// The angle of repose of a small funnel pour (600 grains, seed 1; the full
+/// pour is `psps calibrate`): the shipped rice preset (angular damping) and
+/// the rice preset with the rolling-resistance law instead both land inside
+/// the cited band.
+#[test]
+fn rice_angle_of_repose_stays_in_its_cited_band() {
+    use psps_sim::rice::calibrate::{angle_of_repose, repose_target, ReposeOptions};
+    let opts = ReposeOptions {
+        grains: 600,
+        seed: 1,
+        ..ReposeOptions::default()
+    };
+    let band = repose_target("rice").unwrap();
+    for (label, mu) in [("angular damping", None), ("rolling law", Some(RICE_MU))] {
+        let scene = rolling_rice(mu);
+        let food = scene.config().food().clone();
+        let a = angle_of_repose(&scene, &food, &opts);
+        eprintln!(
+            "{label}: {:?} deg, cone {:.1}, {} on plate, {:.1} s wall",
+            a.angle_deg, a.cone_angle_deg, a.on_plate, a.wall_time_s
+        );
+        let angle = a.angle_deg.expect("a heap forms");
+        assert!(
+            band.contains(angle),
+            "{label}: {angle} deg outside {band:?}"
+        );
+        assert_eq!(a.poured, 600);
+        assert!(
+            a.on_plate > 100 && a.on_plate < 600,
+            "{} on the plate",
+            a.on_plate
+        );
+    }
+}
+
+/// The rolling coefficient the test holds the rice preset to.
+const RICE_MU: f64 = 0.3;

@@ -141,6 +141,23 @@ pub struct ParticlesConfig {
     /// Horizontal jitter of the pouring grid, as a fraction of the radius;
     /// drawn from the settle seed.
     pub pour_jitter: f64,
+    /// How the grains are poured: `"grid"` (a jittered grid, dropped at
+    /// once: packs densely, in rows) or `"rain"` (a few at a time from
+    /// random seeded positions just above the growing pile: a random loose
+    /// pile).
+    #[serde(default)]
+    pub pour: Pour,
+}
+
+/// How the pile is poured.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Pour {
+    /// A jittered grid, dropped at once.
+    #[default]
+    Grid,
+    /// Rain from random positions above the pile.
+    Rain,
 }
 
 /// The material of the grains.
@@ -156,8 +173,13 @@ pub struct FoodConfig {
     /// Restitution coefficient.
     pub restitution: f64,
     /// Angular damping (1/s): rapier has no rolling resistance; this stands
-    /// in for it (sticky rice rolls less).
+    /// in for it (sticky rice rolls less). Must be 0 with `rolling_friction`.
     pub angular_damping: f64,
+    /// Rolling-friction coefficient mu_r of the contact law (constant
+    /// directional torque: mu_r x rolling radius x normal force per contact,
+    /// see `rice::rolling`); absent: no rolling resistance but the damping.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling_friction: Option<f64>,
     /// Linear damping (1/s) (air drag; keep 0 for free fall).
     pub linear_damping: f64,
     /// RGB colour for visualization.
@@ -429,6 +451,24 @@ impl SceneConfig {
                 ));
             }
             nonneg(&fld("angular_damping"), f.angular_damping)?;
+            if let Some(mu) = f.rolling_friction {
+                nonneg(&fld("rolling_friction"), mu)?;
+                if mu > 1.0 {
+                    return Err(bad(
+                        &fld("rolling_friction"),
+                        format!("must be <= 1 (a rolling coefficient), found {mu}"),
+                    ));
+                }
+                if f.angular_damping != 0.0 {
+                    return Err(bad(
+                        &fld("angular_damping"),
+                        format!(
+                            "must be 0 when rolling_friction is set (the contact law replaces the damping), found {}",
+                            f.angular_damping
+                        ),
+                    ));
+                }
+            }
             nonneg(&fld("linear_damping"), f.linear_damping)?;
         }
         let t = &self.table;

@@ -10,12 +10,14 @@
 //! Units: m, s, g, rad. World frame: Z up, floor at z = 0, the robot base
 //! at the origin facing +X, its left side toward +Y.
 
+pub mod calibrate;
 pub mod config;
 pub mod geometry;
 pub(crate) mod particles;
 pub mod record;
 pub mod regions;
 pub(crate) mod robot_driver;
+pub mod rolling;
 pub mod rollout;
 pub mod spoon;
 pub mod world;

@@ -243,14 +243,18 @@ pub fn rollout_observed(
     opts: &RolloutOptions,
     observer: &mut dyn RolloutObserver,
 ) -> Result<RolloutRecord, RolloutError> {
-    let robot = settled
+    let mut d = robot_of(settled)?.driver(traj, &settled.scene().geometry().spoon)?;
+    run(settled, &mut d, opts, observer)
+}
+
+/// The scene's robot (a joint trajectory needs one).
+fn robot_of(settled: &SettledScene) -> Result<&super::robot_driver::RobotBinding, RolloutError> {
+    settled
         .scene()
         .inner
         .robot
         .as_ref()
-        .ok_or(RolloutError::NoRobot)?;
-    let mut d = robot.driver(traj, &settled.scene().geometry().spoon)?;
-    run(settled, &mut d, opts, observer)
+        .ok_or(RolloutError::NoRobot)
 }
 
 #[derive(Default)]
@@ -328,8 +332,9 @@ fn restore(
         }
         let dt = w.integration_parameters.dt as f64;
         let steps = (cfg.settle.perturb_time / dt).ceil() as usize;
+        let law = super::rolling::RollingLaw::of(cfg.food());
         for _ in 0..steps {
-            w.step();
+            super::rolling::step(&mut w, law.as_ref());
         }
     }
     if freeze_on {
@@ -347,6 +352,7 @@ struct Run<'s> {
     w: PhysicsWorld,
     grains: Grains,
     act: RigidBodyActivation,
+    rolling: Option<super::rolling::RollingLaw>,
     freeze_on: bool,
     dt: f64,
     parts: Vec<KinPart>,
@@ -395,6 +401,7 @@ impl<'s> Run<'s> {
             cfg,
             dt: w.integration_parameters.dt as f64,
             act: Grains::activation(&cfg.physics),
+            rolling: super::rolling::RollingLaw::of(food),
             freeze_on,
             regions: vec![Region::Source; grains.len()],
             w,
@@ -469,7 +476,7 @@ impl<'s> Run<'s> {
     /// One physics step; a quarantine makes the rollout invalid.
     fn physics_step(&mut self, t_rel: f64) {
         let tp = Instant::now();
-        self.w.step();
+        super::rolling::step(&mut self.w, self.rolling.as_ref());
         self.timings.physics_s += tp.elapsed().as_secs_f64();
         if !self.w.quarantine().is_empty() && self.invalid.is_none() {
             self.invalid = Some(format!(
@@ -840,13 +847,7 @@ pub fn plain_rapier_wall_s(
             &mut path_driver
         }
         Motion::Joints(traj) => {
-            let robot = settled
-                .scene()
-                .inner
-                .robot
-                .as_ref()
-                .ok_or(RolloutError::NoRobot)?;
-            robot_driver = robot.driver(traj, &settled.scene().geometry().spoon)?;
+            robot_driver = robot_of(settled)?.driver(traj, &settled.scene().geometry().spoon)?;
             &mut robot_driver
         }
     };

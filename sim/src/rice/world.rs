@@ -11,7 +11,7 @@ use rapier3d::na::{Isometry3, Point3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 use serde::Serialize;
 
-use super::config::{grain_mass_g, SceneConfig, SceneError};
+use super::config::{grain_mass_g, Pour, SceneConfig, SceneError};
 use super::geometry::{Piece, SceneGeometry, StaticPart};
 use super::particles::{Grains, TAG_STATIC};
 use super::regions::Classifier;
@@ -82,6 +82,11 @@ pub struct SettleReport {
     pub top_z: f64,
     /// Grains poured.
     pub particles: usize,
+    /// Fill (solid) fraction of the pile's core: grain volume over volume in
+    /// a cylinder of 0.7 x the container's apothem, from two radii above its
+    /// floor to three radii below `surface_z` (grains counted by centre);
+    /// `None` when the pile is too shallow for such a core.
+    pub fill_fraction: Option<f64>,
 }
 
 /// The settled pile: a snapshot that each rollout restores (cloning it is
@@ -280,7 +285,7 @@ impl RiceScene {
             .density(food.density as f32)
             .friction(friction)
             .restitution(food.restitution as f32);
-        while placed < cfg.particles.count {
+        while cfg.particles.pour == Pour::Grid && placed < cfg.particles.count {
             let z = src.floor_top_z + r + 0.001 + layer as f64 * spacing;
             let off = if layer % 2 == 1 { spacing / 2.0 } else { 0.0 };
             for ix in -n_side - 1..=n_side {
@@ -304,13 +309,26 @@ impl RiceScene {
         }
         // fall and settle
         let dt = w.integration_parameters.dt as f64;
+        // the cap counts from the last grain dropped (the rain's own time
+        // comes first, bounded by ten caps)
         let cap = (cfg.settle.pour_cap_time / dt).ceil() as usize;
         let mut steps = 0;
+        let mut raining = 0;
         let mut settled = false;
-        while steps < cap {
-            w.step();
+        let law = super::rolling::RollingLaw::of(food);
+        let rain = Rain::new(src, r);
+        while steps < cap + raining {
+            if cfg.particles.pour == Pour::Rain
+                && placed < cfg.particles.count
+                && raining < 10 * cap
+            {
+                let left = cfg.particles.count - placed;
+                placed += rain.drop(&mut w, &mut grains, &mut rng, src, &collider, &act, left);
+                raining += 1;
+            }
+            super::rolling::step(&mut w, law.as_ref());
             steps += 1;
-            if steps % 10 == 0 && grains.awake_count(&w) == 0 {
+            if placed == cfg.particles.count && steps % 10 == 0 && grains.awake_count(&w) == 0 {
                 settled = true;
                 break;
             }
@@ -325,6 +343,8 @@ impl RiceScene {
         let top_z = tops.last().copied().unwrap_or(src.floor_top_z);
         let k = (tops.len() / 10).max(1);
         let surface_z = tops[tops.len() - k..].iter().sum::<f64>() / k as f64;
+        let centres: Vec<Vector> = (0..grains.len()).map(|i| grains.position(&w, i)).collect();
+        let fill_fraction = core_fill(&centres, r, src, surface_z);
         if cfg.freeze.enabled {
             grains.freeze_all(&mut w);
             // one zero-length step so the broad phase sees the static colliders
@@ -342,6 +362,7 @@ impl RiceScene {
             surface_z,
             top_z,
             particles: grains.len(),
+            fill_fraction,
         };
         SettledScene {
             scene: self.clone(),
@@ -382,6 +403,110 @@ impl SettledScene {
         w.soft_bodies = s.soft_bodies;
         (w, self.grains.clone())
     }
+}
+
+/// The rain pour: every step a few grains appear at random (seeded)
+/// positions in the container, a few radii above the top of the grains at
+/// rest, falling slowly; a new grain never overlaps one just dropped.
+struct Rain {
+    /// Grains per step at most.
+    per_step: usize,
+    /// Tries per step (rejected ones overlap a falling grain or a wall).
+    tries: usize,
+    radius: f64,
+}
+
+impl Rain {
+    fn new(src: &super::geometry::Bowl, r: f64) -> Self {
+        // about a tenth of a layer per step
+        let layer = src.inner_area() / (4.0 * r * r);
+        let per_step = ((0.1 * layer).round() as usize).max(1);
+        Rain {
+            per_step,
+            tries: 4 * per_step,
+            radius: r,
+        }
+    }
+
+    /// Drops up to `left` grains; returns how many.
+    #[allow(clippy::too_many_arguments)]
+    fn drop(
+        &self,
+        w: &mut PhysicsWorld,
+        grains: &mut Grains,
+        rng: &mut ChaCha8Rng,
+        src: &super::geometry::Bowl,
+        collider: &ColliderBuilder,
+        act: &RigidBodyActivation,
+        left: usize,
+    ) -> usize {
+        let r = self.radius;
+        // the top of the grains at rest (falling ones are faster than 5 cm/s)
+        let mut top = src.floor_top_z;
+        let mut falling: Vec<Vector> = Vec::new();
+        for i in 0..grains.len() {
+            let p = grains.position(w, i);
+            if grains.speed(w, i) < 0.05 {
+                top = top.max(p.z as f64 + r);
+            } else {
+                falling.push(p);
+            }
+        }
+        let z0 = top + 3.0 * r;
+        let reach2 = (2.05 * r).powi(2) as f32;
+        let lim = src.apothem;
+        let mut placed = 0;
+        for _ in 0..self.tries {
+            if placed >= self.per_step.min(left) {
+                break;
+            }
+            let p = Point3::new(
+                src.center[0] + rng.random_range(-lim..=lim),
+                src.center[1] + rng.random_range(-lim..=lim),
+                z0 + rng.random_range(0.0..=2.0 * r),
+            );
+            // a radius and a millimetre off the walls, clear of falling grains
+            if src.clearance(&p) < r + 0.001 {
+                continue;
+            }
+            let v = convert::na_point(&p);
+            if falling.iter().any(|q| (*q - v).length_squared() < reach2) {
+                continue;
+            }
+            grains.insert(w, v, collider.clone(), act);
+            let i = grains.len() - 1;
+            if let Some(h) = grains.bodies[i] {
+                w.bodies[h].set_linvel(Vector::new(0.0, 0.0, -0.2), true);
+            }
+            falling.push(v);
+            placed += 1;
+        }
+        placed
+    }
+}
+
+/// The fill fraction of the pile's core (see [`SettleReport::fill_fraction`]).
+fn core_fill(
+    centres: &[Vector],
+    r: f64,
+    src: &super::geometry::Bowl,
+    surface_z: f64,
+) -> Option<f64> {
+    let rho = 0.7 * src.apothem;
+    let (z_lo, z_hi) = (src.floor_top_z + 2.0 * r, surface_z - 3.0 * r);
+    if z_hi <= z_lo + 2.0 * r {
+        return None;
+    }
+    let inside = centres
+        .iter()
+        .filter(|p| {
+            let (dx, dy) = (p.x as f64 - src.center[0], p.y as f64 - src.center[1]);
+            dx * dx + dy * dy <= rho * rho && (p.z as f64) >= z_lo && (p.z as f64) <= z_hi
+        })
+        .count();
+    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let region_v = std::f64::consts::PI * rho * rho * (z_hi - z_lo);
+    Some(inside as f64 * grain_v / region_v)
 }
 
 /// A rapier collider for a piece, its pose composed with `frame`.

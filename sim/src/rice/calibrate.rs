@@ -1,0 +1,395 @@
+//! Calibration tests of a food preset, run at a scene's own physics
+//! settings (rate, iterations, length unit, sleeping): the angle of repose
+//! of a funnel pour on a plate (flank fit) and the loose bulk density (a cup
+//! filled by rain, struck level). `psps calibrate` prints and writes them.
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::na::{Isometry3, Point3};
+use rapier3d::prelude::*;
+use serde::Serialize;
+
+use super::config::{FoodConfig, Pour, SceneError};
+use super::geometry::Piece;
+use super::particles::{Grains, TAG_PARTICLE, TAG_STATIC};
+use super::rolling::{self, RollingLaw};
+use super::world::{piece_collider, RiceScene};
+use crate::convert;
+
+/// A measured target with its source.
+#[derive(Debug, Clone, Serialize)]
+pub struct Target {
+    /// Lower end of the band.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+    /// Where the band comes from.
+    pub source: &'static str,
+}
+
+impl Target {
+    /// Whether `v` lies in the band.
+    pub fn contains(&self, v: f64) -> bool {
+        v >= self.lo && v <= self.hi
+    }
+}
+
+/// The cited angle-of-repose band (deg) of a preset, by name; `None` when
+/// no measurement is known to us.
+pub fn repose_target(food_name: &str) -> Option<Target> {
+    match food_name {
+        "rice" => Some(Target {
+            lo: 30.0,
+            hi: 40.0,
+            source: "US long-grain rough rice, 12-21% moisture: emptying 32.7-39.7 deg, piling 29.6-36.9 deg (Applied Engineering in Agriculture, doi 10.13031/aea.13156)",
+        }),
+        _ => None,
+    }
+}
+
+/// The fill-fraction band of a random loose packing of spheres.
+pub fn loose_fill_target() -> Target {
+    Target {
+        lo: 0.555,
+        hi: 0.60,
+        source: "random loose packing of uniform spheres: 0.555 at the loosest (Onoda and Liniger, Phys. Rev. Lett. 64, 2727, 1990) to about 0.60 for poured beds; random close packing is 0.64",
+    }
+}
+
+/// A grain at the end of a test: centre (m) and radius (m).
+pub type GrainRow = [f64; 4];
+
+/// The angle of repose of a funnel pour on a plate.
+#[derive(Debug, Clone, Serialize)]
+pub struct Repose {
+    /// Flank angle (deg) from a straight-line fit of the heap's surface
+    /// profile between 20% and 80% of its height; `None`: no heap (fewer
+    /// than three profile bins in that range).
+    pub angle_deg: Option<f64>,
+    /// atan(height / plate radius) (deg): the cone through the peak and the
+    /// plate's rim.
+    pub cone_angle_deg: f64,
+    /// Heap height above the glued base layer (m).
+    pub height_m: f64,
+    /// Plate radius (m).
+    pub plate_radius_m: f64,
+    /// Grains poured.
+    pub poured: usize,
+    /// Grains left on the plate (the rest fell off its rim).
+    pub on_plate: usize,
+    /// The surface profile: (distance from the axis, surface height) (m)
+    /// per bin of one grain radius.
+    pub profile: Vec<(f64, f64)>,
+    /// The fitted flank: height = a + b x distance over [from, to] (m).
+    pub fit: Option<Fit>,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall time (s).
+    pub wall_time_s: f64,
+    /// Whether every grain fell asleep before the cap.
+    pub settled: bool,
+    /// The grains on the plate at the end (x, y, z, radius; m).
+    #[serde(skip)]
+    pub grains: Vec<GrainRow>,
+}
+
+/// A straight-line fit of the flank.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Fit {
+    /// Intercept (m).
+    pub a: f64,
+    /// Slope (m/m).
+    pub b: f64,
+    /// First distance fitted (m).
+    pub from: f64,
+    /// Last distance fitted (m).
+    pub to: f64,
+    /// Bins fitted.
+    pub bins: usize,
+}
+
+/// Funnel-pour parameters.
+#[derive(Debug, Clone, Copy)]
+pub struct ReposeOptions {
+    /// Grains to pour.
+    pub grains: usize,
+    /// Seed of the drop positions.
+    pub seed: u64,
+    /// Most settling time after the last grain (s).
+    pub settle_cap_s: f64,
+}
+
+impl Default for ReposeOptions {
+    fn default() -> Self {
+        ReposeOptions {
+            grains: 3000,
+            seed: 0,
+            settle_cap_s: 4.0,
+        }
+    }
+}
+
+/// Pours `opts.grains` grains of `food` onto a plate covered by one layer of
+/// glued grains (a rough base) through a funnel (an outlet of
+/// 2.5 grain radii, kept 4 radii above the heap's top, up to two grains a
+/// step) onto a level plate
+/// of the scene's friction, settles them, and fits the heap's flank. The
+/// plate's radius is 0.8 x the base of a 35 deg cone holding the grains at
+/// 0.6 fill, so a heap steep enough sheds grains over the rim (they are
+/// removed). Same seed, same bits.
+pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOptions) -> Repose {
+    let start = Instant::now();
+    let cfg = scene.config();
+    let mut w = scene.new_world();
+    let r = food.radius;
+    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let cone_r = (3.0 * opts.grains as f64 * grain_v
+        / (0.6 * std::f64::consts::PI * 35f64.to_radians().tan()))
+    .cbrt();
+    let plate_r = 0.8 * cone_r;
+    let plate = Piece::Cylinder {
+        pose: Isometry3::translation(0.0, 0.0, -0.005),
+        radius: plate_r,
+        half_height: 0.005,
+    };
+    w.insert_collider(
+        piece_collider(&plate, &Isometry3::identity())
+            .friction(food.friction as f32)
+            .restitution(0.0)
+            .user_data(TAG_STATIC),
+        None,
+    );
+    // a rough base: one layer of grains glued to the plate (a hexagonal
+    // lattice), as in fixed-base repose tests; they count as grains for the
+    // rolling law (rolling radius r/2)
+    let pitch = 2.0 * r;
+    let rows = (plate_r / (pitch * 0.866)).ceil() as i64;
+    for iy in -rows..=rows {
+        let y = iy as f64 * pitch * 0.866;
+        let off = if iy.rem_euclid(2) == 1 {
+            pitch / 2.0
+        } else {
+            0.0
+        };
+        let cols = (plate_r / pitch).ceil() as i64 + 1;
+        for ix in -cols..=cols {
+            let x = ix as f64 * pitch + off;
+            if (x * x + y * y).sqrt() > plate_r - r {
+                continue;
+            }
+            w.insert_collider(
+                grain_collider(food)
+                    .translation(Vector::new(x as f32, y as f32, r as f32))
+                    .user_data(TAG_PARTICLE | u64::MAX as u128),
+                None,
+            );
+        }
+    }
+    let act = Grains::activation(&cfg.physics);
+    let mut grains = Grains::new(r, food);
+    let collider = grain_collider(food);
+    let law = RollingLaw::of(food);
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let dt = w.integration_parameters.dt as f64;
+    let outlet = 2.5 * r;
+    let cap = (opts.settle_cap_s / dt).ceil() as usize;
+    let mut poured = 0usize;
+    let mut steps = 0usize;
+    let mut since_last = 0usize;
+    let mut settled = false;
+    let reach2 = (2.05 * r).powi(2) as f32;
+    while since_last < cap {
+        if poured < opts.grains {
+            // the top of the resting heap near the axis, and the falling grains
+            let mut top = 2.0 * r;
+            let mut falling = Vec::new();
+            for i in 0..grains.len() {
+                if grains.lost[i] {
+                    continue;
+                }
+                let p = grains.position(&w, i);
+                if grains.speed(&w, i) < 0.05 {
+                    top = top.max(p.z as f64 + r);
+                } else {
+                    falling.push(p);
+                }
+            }
+            let mut dropped = 0;
+            for _ in 0..6 {
+                if dropped == 2 || poured == opts.grains {
+                    break;
+                }
+                let (a, s) = (
+                    rng.random_range(0.0..std::f64::consts::TAU),
+                    rng.random_range(0.0..=1.0f64).sqrt() * outlet,
+                );
+                let p = Vector::new(
+                    (s * a.cos()) as f32,
+                    (s * a.sin()) as f32,
+                    (top + 4.0 * r) as f32,
+                );
+                if falling.iter().any(|q| (*q - p).length_squared() < reach2) {
+                    continue;
+                }
+                grains.insert(&mut w, p, collider.clone(), &act);
+                falling.push(p);
+                poured += 1;
+                dropped += 1;
+            }
+        } else {
+            since_last += 1;
+        }
+        rolling::step(&mut w, law.as_ref());
+        steps += 1;
+        // grains off the plate's rim leave the world
+        for i in 0..grains.len() {
+            if !grains.lost[i] && (grains.position(&w, i).z as f64) < -0.05 {
+                grains.remove_lost(&mut w, i);
+            }
+        }
+        if poured == opts.grains && steps.is_multiple_of(10) && grains.awake_count(&w) == 0 {
+            settled = true;
+            break;
+        }
+    }
+    let rows = live_rows(&grains, &w, r, |p| p[2] > r);
+    let (profile, fit) = flank(&rows, r, plate_r);
+    let height_m = profile.iter().map(|b| b.1).fold(0.0, f64::max) - 2.0 * r;
+    Repose {
+        angle_deg: fit.map(|f| (-f.b).atan().to_degrees()),
+        cone_angle_deg: (height_m / plate_r).atan().to_degrees(),
+        height_m,
+        plate_radius_m: plate_r,
+        poured,
+        on_plate: rows.len(),
+        profile,
+        fit,
+        sim_time_s: steps as f64 * dt,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        settled,
+        grains: rows,
+    }
+}
+
+fn grain_collider(food: &FoodConfig) -> ColliderBuilder {
+    ColliderBuilder::ball(food.radius as f32)
+        .density(food.density as f32)
+        .friction(food.friction as f32)
+        .restitution(food.restitution as f32)
+}
+
+fn live_rows(
+    grains: &Grains,
+    w: &PhysicsWorld,
+    r: f64,
+    keep: impl Fn(&[f64; 3]) -> bool,
+) -> Vec<GrainRow> {
+    (0..grains.len())
+        .filter(|i| !grains.lost[*i])
+        .map(|i| convert::to_arr(grains.position(w, i)))
+        .filter(|p| keep(p))
+        .map(|p| [p[0], p[1], p[2], r])
+        .collect()
+}
+
+/// The heap's surface profile (the highest grain top per radial bin of one
+/// radius) and a least-squares line through the bins between 20% and 80%
+/// of the heap's height above the base layer (tops at 2 r).
+fn flank(rows: &[GrainRow], r: f64, plate_r: f64) -> (Vec<(f64, f64)>, Option<Fit>) {
+    let nb = (plate_r / r).ceil() as usize + 1;
+    let mut top = vec![f64::NEG_INFINITY; nb];
+    for g in rows {
+        let rho = (g[0] * g[0] + g[1] * g[1]).sqrt();
+        let k = ((rho / r) as usize).min(nb - 1);
+        top[k] = top[k].max(g[2] + r);
+    }
+    let profile: Vec<(f64, f64)> = top
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| h.is_finite())
+        .map(|(k, h)| ((k as f64 + 0.5) * r, *h))
+        .collect();
+    let base = 2.0 * r;
+    let h_max = profile.iter().map(|b| b.1).fold(base, f64::max) - base;
+    let pts: Vec<(f64, f64)> = profile
+        .iter()
+        .copied()
+        .filter(|(_, h)| *h - base >= 0.2 * h_max && *h - base <= 0.8 * h_max)
+        .collect();
+    if pts.len() < 3 || h_max < 4.0 * r {
+        return (profile, None);
+    }
+    let n = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (mx, my) = (sx / n, sy / n);
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    if sxx <= 0.0 {
+        return (profile, None);
+    }
+    let b = sxy / sxx;
+    let fit = Fit {
+        a: my - b * mx,
+        b,
+        from: pts[0].0,
+        to: pts[pts.len() - 1].0,
+        bins: pts.len(),
+    };
+    (profile, Some(fit))
+}
+
+/// The loose bulk density of a cup filled by rain and struck level.
+#[derive(Debug, Clone, Serialize)]
+pub struct Bulk {
+    /// Grains whose centre lies inside the cup, below its rim.
+    pub in_cup: usize,
+    /// Grain volume in the cup over the cup's inner volume.
+    pub fill_fraction: f64,
+    /// fill_fraction x the grain density (kg/m^3).
+    pub bulk_density: f64,
+    /// Grains poured (enough to overflow at 0.72 fill).
+    pub poured: usize,
+    /// Wall time (s).
+    pub wall_time_s: f64,
+    /// Whether the pour came to rest before its cap.
+    pub settled: bool,
+    /// The grains kept (struck level).
+    #[serde(skip)]
+    pub grains: Vec<GrainRow>,
+}
+
+/// Rains grains of the scene's food into its source container (the cup)
+/// until it overflows, settles them, strikes it level at the rim (grains
+/// with their centre above it leave) and measures the fill fraction.
+pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneError> {
+    let start = Instant::now();
+    let mut cfg = scene.config().clone();
+    let src = &scene.geometry().source;
+    let r = cfg.food().radius;
+    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let cup_v = src.inner_area() * (src.rim_z - src.floor_top_z);
+    cfg.particles.count = (0.72 * cup_v / grain_v).floor() as usize;
+    cfg.particles.packing = 0.74;
+    cfg.particles.pour = Pour::Rain;
+    let filled = RiceScene::spoon_only(cfg, scene.file())?;
+    let settled = filled.settle(seed);
+    let kept: Vec<GrainRow> = settled
+        .grain_positions()
+        .into_iter()
+        .filter(|p| src.contains(&Point3::new(p[0], p[1], p[2]), 0.0))
+        .map(|p| [p[0], p[1], p[2], r])
+        .collect();
+    let fill = kept.len() as f64 * grain_v / cup_v;
+    let density = scene.config().food().density;
+    Ok(Bulk {
+        in_cup: kept.len(),
+        fill_fraction: fill,
+        bulk_density: fill * density,
+        poured: settled.report.particles,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        settled: settled.report.settled,
+        grains: kept,
+    })
+}

@@ -1,0 +1,347 @@
+//! `psps calibrate --food NAME`: the calibration tests of a food preset at
+//! the scene's own physics settings (sim's `rice::calibrate`): the angle of
+//! repose of a funnel pour on a plate and the loose bulk density of a cup
+//! filled by rain and struck level. Prints measured against target with the
+//! sources; writes DIR/calibrate.json, DIR/<test>/grains.csv (x,y,z,radius
+//! in m, one row per grain) and the heap profile DIR/repose/heap.{png,svg}.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use clap::Args;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use psps_sim::rice::calibrate::{self, GrainRow, Repose, ReposeOptions, Target};
+use psps_sim::rice::{RiceScene, SceneConfig};
+use serde::Serialize;
+
+use crate::exit::{bad_input, internal};
+use crate::figures::{write_figure, Figure};
+use crate::scene;
+
+/// `psps calibrate`'s flags.
+#[derive(Debug, Clone, Args)]
+pub struct CalibrateArgs {
+    /// The food preset (a key of the scene's `[food_presets]`).
+    #[arg(long, value_name = "NAME")]
+    pub food: String,
+    /// A rice-serving scene: a name in scenes/ or a path (its physics settings are used).
+    #[arg(long, default_value = "rice-serving", value_name = "NAME|PATH")]
+    pub scene: String,
+    /// Output folder [default: out/calibrate-<food>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Grains poured for the angle of repose.
+    #[arg(long, default_value_t = 3000, value_name = "N")]
+    pub grains: usize,
+    /// Seed of the pours.
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    pub seed: u64,
+    /// Override the preset's rolling-friction coefficient (> 0 switches the contact law on and
+    /// the angular damping off; 0 switches the law off and keeps the preset's damping).
+    #[arg(long, value_name = "MU")]
+    pub rolling_friction: Option<f64>,
+    /// Skip the bulk-density test.
+    #[arg(long)]
+    pub no_bulk: bool,
+}
+
+#[derive(Serialize)]
+struct Report<'a> {
+    food: &'a str,
+    scene: String,
+    rate_hz: f64,
+    solver_iterations: usize,
+    radius_m: f64,
+    friction: f64,
+    angular_damping: f64,
+    rolling_friction: Option<f64>,
+    repose: &'a Repose,
+    repose_target: Option<Target>,
+    repose_inside: Option<bool>,
+    bulk: Option<&'a calibrate::Bulk>,
+    bulk_target: Target,
+    bulk_inside: Option<bool>,
+    /// The cup did not overflow: the fill fraction is a lower bound.
+    bulk_is_lower_bound: Option<bool>,
+}
+
+/// Runs `psps calibrate`.
+pub fn execute(args: &CalibrateArgs) -> Result<u8> {
+    let loc = scene::locate(&args.scene)?;
+    let mut cfg = SceneConfig::from_file(&loc.path)?;
+    if !cfg.food_presets.contains_key(&args.food) {
+        return Err(bad_input(format!(
+            "--food {}: {} has no such preset (it defines {})",
+            args.food,
+            loc.path.display(),
+            cfg.food_presets
+                .keys()
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    if args.grains < 50 {
+        return Err(bad_input(format!(
+            "--grains {}: at least 50 grains are needed for a heap",
+            args.grains
+        )));
+    }
+    cfg.food = args.food.clone();
+    if let Some(mu) = args.rolling_friction {
+        let f = cfg.food_presets.get_mut(&args.food).expect("checked above");
+        if mu > 0.0 {
+            f.rolling_friction = Some(mu);
+            f.angular_damping = 0.0;
+        } else {
+            f.rolling_friction = None;
+        }
+    }
+    let scene = RiceScene::spoon_only(cfg, &loc.path).map_err(|e| {
+        bad_input(format!(
+            "{e} (with --food {}{})",
+            args.food,
+            args.rolling_friction
+                .map_or(String::new(), |m| format!(", --rolling-friction {m}"))
+        ))
+    })?;
+    let cfg = scene.config();
+    let food = cfg.food().clone();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("calibrate-{}", args.food)));
+    std::fs::create_dir_all(out.join("repose"))
+        .map_err(|e| internal(format!("creating {}", out.display()), e))?;
+    println!(
+        "psps calibrate: food {:?} of {} at {} Hz, {} solver iterations: r {} mm, friction {}, angular damping {}, rolling friction {}",
+        args.food,
+        loc.path.display(),
+        cfg.physics.rate_hz,
+        cfg.physics.solver_iterations,
+        food.radius * 1e3,
+        food.friction,
+        food.angular_damping,
+        food.rolling_friction
+            .map_or("none".to_string(), |m| m.to_string())
+    );
+    let repose = calibrate::angle_of_repose(
+        &scene,
+        &food,
+        &ReposeOptions {
+            grains: args.grains,
+            seed: args.seed,
+            ..ReposeOptions::default()
+        },
+    );
+    let target = calibrate::repose_target(&args.food);
+    let inside = match (repose.angle_deg, &target) {
+        (Some(a), Some(t)) => Some(t.contains(a)),
+        (None, Some(_)) => Some(false),
+        _ => None,
+    };
+    println!(
+        "  angle of repose: {} (flank fit over {}; cone through the peak and the plate rim {:.1} deg), heap {:.1} mm high, {} of {} grains on a {:.1} mm plate; {:.1} s simulated in {:.1} s",
+        repose
+            .angle_deg
+            .map_or("no heap".to_string(), |a| format!("{a:.1} deg")),
+        repose.fit.map_or("-".to_string(), |f| format!(
+            "{} bins, {:.0}-{:.0} mm from the axis",
+            f.bins,
+            f.from * 1e3,
+            f.to * 1e3
+        )),
+        repose.cone_angle_deg,
+        repose.height_m * 1e3,
+        repose.on_plate,
+        repose.poured,
+        repose.plate_radius_m * 1e3,
+        repose.sim_time_s,
+        repose.wall_time_s
+    );
+    match (&target, inside) {
+        (Some(t), Some(i)) => println!(
+            "    target {:.0}-{:.0} deg: {} ({})",
+            t.lo,
+            t.hi,
+            if i { "inside" } else { "OUTSIDE" },
+            t.source
+        ),
+        _ => println!(
+            "    target: none known for {:?} (no measured angle of repose found)",
+            args.food
+        ),
+    }
+    write_grains(&out.join("repose").join("grains.csv"), &repose.grains)?;
+    write_figure(
+        &HeapFigure {
+            repose: &repose,
+            food: &args.food,
+            target: target.as_ref(),
+        },
+        (900, 560),
+        &out.join("repose").join("heap.png"),
+        &out.join("repose").join("heap.svg"),
+    )?;
+    let bulk_target = calibrate::loose_fill_target();
+    let bulk = if args.no_bulk {
+        None
+    } else {
+        let b = calibrate::loose_bulk_density(&scene, args.seed)
+            .map_err(|e| internal("setting up the bulk-density cup", e))?;
+        std::fs::create_dir_all(out.join("bulk"))
+            .map_err(|e| internal(format!("creating {}", out.display()), e))?;
+        write_grains(&out.join("bulk").join("grains.csv"), &b.grains)?;
+        // every grain poured stayed in the cup: it did not overflow, and the
+        // fill fraction is only a lower bound
+        let bound = if b.in_cup == b.poured {
+            "at least "
+        } else {
+            ""
+        };
+        println!(
+            "  loose fill fraction: {bound}{:.3} (bulk density {bound}{:.0} kg/m^3 at {} kg/m^3 per grain), {} grains in the struck cup of {} poured; {:.1} s",
+            b.fill_fraction, b.bulk_density, food.density, b.in_cup, b.poured, b.wall_time_s
+        );
+        println!(
+            "    target {:.3}-{:.2}: {} ({})",
+            bulk_target.lo,
+            bulk_target.hi,
+            if bulk_target.contains(b.fill_fraction) {
+                "inside"
+            } else {
+                "OUTSIDE"
+            },
+            bulk_target.source
+        );
+        Some(b)
+    };
+    let report = Report {
+        food: &args.food,
+        scene: loc.path.display().to_string(),
+        rate_hz: cfg.physics.rate_hz,
+        solver_iterations: cfg.physics.solver_iterations,
+        radius_m: food.radius,
+        friction: food.friction,
+        angular_damping: food.angular_damping,
+        rolling_friction: food.rolling_friction,
+        repose: &repose,
+        repose_target: target.clone(),
+        repose_inside: inside,
+        bulk: bulk.as_ref(),
+        bulk_inside: bulk.as_ref().map(|b| bulk_target.contains(b.fill_fraction)),
+        bulk_target,
+        bulk_is_lower_bound: bulk.as_ref().map(|b| b.in_cup == b.poured),
+    };
+    let path = out.join("calibrate.json");
+    let text = serde_json::to_string_pretty(&report)
+        .map_err(|e| internal("serializing calibrate.json", e))?;
+    std::fs::write(&path, text + "\n")
+        .map_err(|e| internal(format!("writing {}", path.display()), e))?;
+    println!("  wrote {}", out.display());
+    Ok(crate::exit::OK)
+}
+
+fn write_grains(path: &Path, rows: &[GrainRow]) -> Result<()> {
+    let write = || -> std::io::Result<()> {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(f, "x,y,z,radius")?;
+        for g in rows {
+            writeln!(f, "{},{},{},{}", g[0], g[1], g[2], g[3])?;
+        }
+        f.flush()
+    };
+    write().map_err(|e| internal(format!("writing {}", path.display()), e))
+}
+
+/// The heap: every grain as (distance from the axis, height), the surface
+/// profile and the fitted flank.
+struct HeapFigure<'a> {
+    repose: &'a Repose,
+    food: &'a str,
+    target: Option<&'a Target>,
+}
+
+impl Figure for HeapFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+        let rp = self.repose;
+        root.fill(&WHITE).map_err(e)?;
+        let xmax = rp.plate_radius_m * 1e3 * 1.1;
+        let ymax = (rp.height_m * 1e3 * 1.25).max(10.0).max(xmax * 0.3);
+        let title = format!(
+            "{}: heap profile, angle of repose {}",
+            self.food,
+            rp.angle_deg
+                .map_or("- (no heap)".to_string(), |a| format!("{a:.1} deg"))
+        );
+        let mut c = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0f64..xmax, 0f64..ymax)
+            .map_err(e)?;
+        c.configure_mesh()
+            .x_desc("distance from the funnel axis (mm)")
+            .y_desc("height above the plate (mm)")
+            .draw()
+            .map_err(e)?;
+        let grey = RGBColor(150, 150, 150);
+        c.draw_series(rp.grains.iter().map(|g| {
+            let rho = (g[0] * g[0] + g[1] * g[1]).sqrt() * 1e3;
+            Circle::new((rho, g[2] * 1e3), 1, grey.filled())
+        }))
+        .map_err(e)?
+        .label("grains (centres)")
+        .legend(move |(x, y)| Circle::new((x + 9, y), 3, grey.filled()));
+        c.draw_series(LineSeries::new(
+            rp.profile.iter().map(|(x, h)| (x * 1e3, h * 1e3)),
+            BLACK.stroke_width(2),
+        ))
+        .map_err(e)?
+        .label("surface (highest grain top per bin)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+        if let Some(f) = rp.fit {
+            let line = [f.from, f.to].map(|x| (x * 1e3, (f.a + f.b * x) * 1e3));
+            c.draw_series(LineSeries::new(line, RED.stroke_width(3)))
+                .map_err(e)?
+                .label(format!("flank fit: {:.1} deg", (-f.b).atan().to_degrees()))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(3)));
+        }
+        if let Some(t) = self.target {
+            let blue = RGBColor(40, 90, 200);
+            for deg in [t.lo, t.hi] {
+                // target slopes drawn from the peak
+                let h0 = rp.height_m * 1e3;
+                let run = h0 / deg.to_radians().tan();
+                c.draw_series(LineSeries::new(
+                    [
+                        (0.0, h0),
+                        (run.min(xmax), h0 - run.min(xmax) * deg.to_radians().tan()),
+                    ],
+                    blue.stroke_width(1),
+                ))
+                .map_err(e)?;
+            }
+            c.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(e)?
+                .label(format!("target {:.0}-{:.0} deg from the peak", t.lo, t.hi))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], blue.stroke_width(1))
+                });
+        }
+        c.configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
+        Ok(())
+    }
+}
