@@ -129,6 +129,7 @@ pub fn build_oracle(scene: &Scene, threshold: f64, seed: u64) -> Result<Rejudge>
                     perturb_seed: perturb,
                 },
             )
+            .map_err(|e| bad_input(e.to_string()))?
             .with_hook(Box::new(|a, _| {
                 if let Some(i) = a.iteration {
                     eprintln!(

@@ -312,6 +312,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
             perturb_seed: perturb,
         },
     )
+    .map_err(|e| bad_input(e.to_string()))?
     .with_hook(Box::new(progress));
     #[cfg(feature = "rerun")]
     let oracle = match &rec {
@@ -559,7 +560,8 @@ pub fn sweep_run(
             pile_seed: 0,
             perturb_seed: perturb,
         },
-    );
+    )
+    .map_err(|e| e.to_string())?;
     oracle.demo_mass_g(perturb).map_err(|e| e.to_string())?;
     let mut schedule = crate::sweep::exec::schedule_for(spec, delta0, &demo, cfg)?;
     let outcome = {

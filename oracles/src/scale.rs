@@ -110,20 +110,19 @@ impl<'a> ScaleOracle<'a> {
         demo: Trajectory,
         config: ScaleConfig,
     ) -> Result<Self, ScaleError> {
-        if !(config.threshold > 0.0 && config.threshold <= 1.0) {
-            return Err(ScaleError::Threshold(config.threshold));
-        }
-        Ok(Self::with_settled(
-            scene.settle(config.pile_seed),
-            demo,
-            config,
-        ))
+        check_threshold(config.threshold)?;
+        Self::with_settled(scene.settle(config.pile_seed), demo, config)
     }
 
     /// As [`ScaleOracle::new`], from an already settled pile (settling is
-    /// the expensive part: share it).
-    pub fn with_settled(settled: SettledScene, demo: Trajectory, config: ScaleConfig) -> Self {
-        Self {
+    /// the expensive part: share it). The threshold must be in (0, 1].
+    pub fn with_settled(
+        settled: SettledScene,
+        demo: Trajectory,
+        config: ScaleConfig,
+    ) -> Result<Self, ScaleError> {
+        check_threshold(config.threshold)?;
+        Ok(Self {
             settled,
             demo,
             config,
@@ -132,7 +131,7 @@ impl<'a> ScaleOracle<'a> {
             hook: None,
             #[cfg(feature = "rerun")]
             rerun: None,
-        }
+        })
     }
 
     /// Calls `hook` after every rollout, the demonstration's included.
@@ -307,6 +306,15 @@ impl<'a> ScaleOracle<'a> {
         };
         self.finish(attempt, &rec);
         Ok(verdict)
+    }
+}
+
+/// A threshold is a fraction of the demo's mass in (0, 1].
+fn check_threshold(threshold: f64) -> Result<(), ScaleError> {
+    if threshold > 0.0 && threshold <= 1.0 {
+        Ok(())
+    } else {
+        Err(ScaleError::Threshold(threshold))
     }
 }
 

@@ -34,7 +34,7 @@
 //!
 //! Units: m, rad, s.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
 use psps::{Trajectory, TrajectoryError};
@@ -42,6 +42,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::ik::{ArmIk, IkError, IkOptions, IkTarget, Tilt};
+use crate::rice::{SceneConfig, SceneError};
 use crate::robot::{
     stand_posture, JointPositions, RobotError, RobotModel, LEFT_ARM, LEFT_ARM_IK, SPOON_MOUNT,
 };
@@ -99,14 +100,10 @@ pub enum DemoError {
         /// What is wrong.
         message: String,
     },
-    /// The scene file could not be read or lacks a field.
-    #[error("{path}: {message}")]
-    Scene {
-        /// The scene file.
-        path: PathBuf,
-        /// What is wrong (names the TOML table and key).
-        message: String,
-    },
+    /// The scene file could not be read, parsed or validated (the message
+    /// names the file and the field).
+    #[error(transparent)]
+    Scene(#[from] SceneError),
     /// The trajectory could not be built.
     #[error(transparent)]
     Trajectory(#[from] TrajectoryError),
@@ -270,82 +267,51 @@ impl DemoParams {
     /// `inner_diameter`, `depth`, `floor_thickness`, `wall_thickness`;
     /// `[spoon]` `bowl_center`, `bowl_length`, `bowl_depth`, `thickness`,
     /// `handle_back`, `handle_thickness`. The pile surface is [`DEFAULT_PILE_HEIGHT`] above the
-    /// source floor.
+    /// source floor. The file is read by the scene's one reader
+    /// ([`SceneConfig::from_file`]).
     pub fn from_scene_file(path: &Path) -> Result<Self, DemoError> {
-        let text = std::fs::read_to_string(path).map_err(|e| DemoError::Scene {
-            path: path.to_path_buf(),
-            message: format!("cannot read: {e}"),
-        })?;
-        Self::from_scene_str(&text, path)
+        let cfg = SceneConfig::from_file(path)?;
+        Ok(Self::from_scene_config(&cfg))
     }
 
     /// [`Self::from_scene_file`] on text already read; `path` labels errors.
-    // One field per scene key, read in file order: clearer than one big
-    // struct literal.
-    #[allow(clippy::field_reassign_with_default)]
     pub fn from_scene_str(text: &str, path: &Path) -> Result<Self, DemoError> {
-        let err = |message: String| DemoError::Scene {
-            path: path.to_path_buf(),
-            message,
-        };
-        let doc: toml::Table = text
-            .parse()
-            .map_err(|e| err(format!("malformed TOML: {e}")))?;
-        let get = |table: &str, key: &str| -> Result<&toml::Value, DemoError> {
-            doc.get(table)
-                .and_then(|t| t.get(key))
-                .ok_or_else(|| err(format!("missing `[{table}] {key}`")))
-        };
-        let num = |table: &str, key: &str| -> Result<f64, DemoError> {
-            let v = get(table, key)?;
-            v.as_float()
-                .or_else(|| v.as_integer().map(|i| i as f64))
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| err(format!("`[{table}] {key}` must be a number")))
-        };
-        let arr = |table: &str, key: &str, n: usize| -> Result<Vec<f64>, DemoError> {
-            let bad = || err(format!("`[{table}] {key}` must be an array of {n} numbers"));
-            let v = get(table, key)?.as_array().ok_or_else(bad)?;
-            let out: Vec<f64> = v
-                .iter()
-                .filter_map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
-                .collect();
-            if out.len() != n || v.len() != n {
-                return Err(bad());
-            }
-            Ok(out)
-        };
+        let cfg = SceneConfig::from_toml_str(text, path)?;
+        Ok(Self::from_scene_config(&cfg))
+    }
+
+    /// Defaults with the geometry of a parsed, validated scene (see
+    /// [`Self::from_scene_file`] for the fields used; lengths in m).
+    // One field per scene key: clearer than one big struct literal whose
+    // fields depend on each other.
+    #[allow(clippy::field_reassign_with_default)]
+    pub fn from_scene_config(c: &SceneConfig) -> Self {
         let mut p = Self::default();
-        p.table_top_z = num("table", "top_z")?;
-        let tx = arr("table", "x", 2)?;
-        let ty = arr("table", "y", 2)?;
-        p.table_x = [tx[0], tx[1]];
-        p.table_y = [ty[0], ty[1]];
-        let sc = arr("source", "center", 2)?;
-        p.source_center = [sc[0], sc[1]];
-        p.source_inner_radius = num("source", "inner_diameter")? / 2.0;
-        p.source_wall = num("source", "wall_thickness")?;
-        p.source_floor_z = p.table_top_z + num("source", "floor_thickness")?;
-        p.source_rim_z = p.source_floor_z + num("source", "depth")?;
+        p.table_top_z = c.table.top_z;
+        p.table_x = c.table.x;
+        p.table_y = c.table.y;
+        p.source_center = c.source.center;
+        p.source_inner_radius = c.source.inner_diameter / 2.0;
+        p.source_wall = c.source.wall_thickness;
+        p.source_floor_z = p.table_top_z + c.source.floor_thickness;
+        p.source_rim_z = p.source_floor_z + c.source.depth;
         p.pile_surface_z = p.source_floor_z + DEFAULT_PILE_HEIGHT;
-        let tc = arr("target", "center", 2)?;
-        p.target_center = [tc[0], tc[1]];
-        p.target_inner_radius = num("target", "inner_diameter")? / 2.0;
-        p.target_rim_z =
-            p.table_top_z + num("target", "floor_thickness")? + num("target", "depth")?;
-        let b = arr("spoon", "bowl_center", 3)?;
-        p.bowl_point = [b[0], b[1], b[2]];
-        p.bowl_length = num("spoon", "bowl_length")?;
-        p.bowl_depth = num("spoon", "bowl_depth")?;
-        p.spoon_thickness = num("spoon", "thickness")?;
-        let handle_t = num("spoon", "handle_thickness")?;
-        p.handle_start = [-num("spoon", "handle_back")?, 0.0, 0.0];
+        p.target_center = c.target.center;
+        p.target_inner_radius = c.target.inner_diameter / 2.0;
+        p.target_rim_z = p.table_top_z + c.target.floor_thickness + c.target.depth;
+        let s = &c.spoon;
+        let b = s.bowl_center;
+        p.bowl_point = b;
+        p.bowl_length = s.bowl_length;
+        p.bowl_depth = s.bowl_depth;
+        p.spoon_thickness = s.thickness;
+        p.handle_start = [-s.handle_back, 0.0, 0.0];
         p.handle_end = [
             b[0] - p.bowl_length / 2.0 - p.spoon_thickness,
             0.0,
-            b[2] + p.bowl_depth / 2.0 - handle_t / 2.0,
+            b[2] + p.bowl_depth / 2.0 - s.handle_thickness / 2.0,
         ];
-        Ok(p)
+        p
     }
 
     fn validate(&self) -> Result<(), DemoError> {

@@ -203,7 +203,7 @@ fn bad_scene_and_params_are_reported() {
     let e = DemoParams::from_scene_str("[table]\ntop_z = 0.58\n", std::path::Path::new("x.toml"))
         .unwrap_err();
     assert!(
-        e.to_string().contains("x.toml") && e.to_string().contains("[table] x"),
+        e.to_string().contains("x.toml") && e.to_string().contains("missing field"),
         "{e}"
     );
     let p = DemoParams {

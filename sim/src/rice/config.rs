@@ -59,6 +59,9 @@ pub enum SceneError {
     },
 }
 
+/// The default initial delta of the rice-serving task (rad), the paper's.
+pub const DEFAULT_DELTA0: f64 = 0.1;
+
 /// The whole scene file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -69,6 +72,10 @@ pub struct SceneConfig {
     pub urdf: PathBuf,
     /// Demonstration CSV, relative to the scene file's folder.
     pub demo: PathBuf,
+    /// Initial delta of the search (rad, RMS deviation per waypoint; > 0)
+    /// [default: [`DEFAULT_DELTA0`], the paper's 0.1 rad].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta0: Option<f64>,
     /// Name of the food preset used (a key of `food`).
     pub food: String,
     /// Physics stepping.
@@ -353,6 +360,11 @@ impl SceneConfig {
         Self::from_toml_str(&text, path)
     }
 
+    /// The initial delta of the search (rad): the file's `delta0`, else [`DEFAULT_DELTA0`].
+    pub fn delta0(&self) -> f64 {
+        self.delta0.unwrap_or(DEFAULT_DELTA0)
+    }
+
     /// The selected food preset.
     pub fn food(&self) -> &FoodConfig {
         // validate() guarantees the key exists
@@ -396,6 +408,9 @@ impl SceneConfig {
                 "kind",
                 format!("expected \"rice-serving\", found {:?}", self.kind),
             ));
+        }
+        if let Some(d) = self.delta0 {
+            pos("delta0", d)?;
         }
         let p = &self.physics;
         pos("physics.rate_hz", p.rate_hz)?;
@@ -651,4 +666,37 @@ pub fn grain_mass_g(f: &FoodConfig) -> f64 {
 pub fn polygon_area(apothem: f64, sides: usize) -> f64 {
     let n = sides as f64;
     n * apothem * apothem * (std::f64::consts::PI / n).tan()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bundled() -> (String, PathBuf) {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml");
+        (std::fs::read_to_string(&p).unwrap(), p)
+    }
+
+    /// Issue 12: a rice-serving scene could not set `delta0` (the field was unknown).
+    #[test]
+    fn a_rice_serving_scene_sets_delta0() {
+        let (text, p) = bundled();
+        let c = SceneConfig::from_toml_str(&text, &p).unwrap();
+        assert_eq!((c.delta0, c.delta0()), (None, DEFAULT_DELTA0));
+        let with = text.replacen(
+            "kind = \"rice-serving\"\n",
+            "kind = \"rice-serving\"\ndelta0 = 0.05\n",
+            1,
+        );
+        assert_ne!(with, text, "the scene's `kind` line moved");
+        assert_eq!(
+            SceneConfig::from_toml_str(&with, &p).unwrap().delta0(),
+            0.05
+        );
+        let bad = with.replace("delta0 = 0.05", "delta0 = -1.0");
+        let e = SceneConfig::from_toml_str(&bad, &p)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("field `delta0`"), "{e}");
+    }
 }
