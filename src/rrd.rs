@@ -1,6 +1,10 @@
 //! The run's rerun recording (`run.rrd`): every rollout on its own entity
 //! path (`attempt/<label>/...`, logged by the simulation on the `sim_time`
-//! timeline) and the search itself on the `iteration` timeline (`search/...`).
+//! timeline, and end to end on `search_time`) and the search itself on the
+//! `iteration` timeline (`search/...`, also at the `search_time` its attempt
+//! ended, with the threshold as `search/threshold_g`). The simulation sends
+//! the default blueprint with the first rollout
+//! (`psps_sim::rerun_log::send_blueprint`).
 //!
 //! Never spawns a viewer. It connects to one only when asked (`--rerun
 //! connect`, [`open_target`]), after checking that something listens there;
@@ -12,8 +16,10 @@ use std::time::Duration;
 
 use anyhow::Result;
 use psps::IterationRecord;
+use psps_sim::rerun_log::SEARCH_TIME;
 use rerun::{
-    Color, LineStrips2D, RecordingStream, RecordingStreamBuilder, Scalars, TextLog, TextLogLevel,
+    Color, LineStrips2D, RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, TextLog,
+    TextLogLevel, TimeColumn,
 };
 
 use crate::exit::{bad_input, internal};
@@ -144,6 +150,9 @@ pub fn log_iteration(rec: &RecordingStream, r: &IterationRecord) {
     for (k, v) in &r.verdict.measurements {
         log(format!("search/measurements/{k}"), *v);
     }
+    if let Some(&th) = r.verdict.measurements.get("threshold_g") {
+        let _ = log_threshold(rec, th);
+    }
     let level = if r.verdict.success {
         TextLogLevel::INFO
     } else {
@@ -164,6 +173,28 @@ pub fn log_iteration(rec: &RecordingStream, r: &IterationRecord) {
         ))
         .with_level(level),
     );
+}
+
+/// Logs the oracle's threshold (g) as a flat line `search/threshold_g` on
+/// the `search_time` timeline, from 0 to now (the end of the attempt just
+/// judged), for the masses plot of the default blueprint.
+fn log_threshold(rec: &RecordingStream, grams: f64) -> rerun::RecordingStreamResult<()> {
+    if !grams.is_finite() {
+        return Ok(());
+    }
+    let now = rec.now().get(&SEARCH_TIME.into()).map_or(0, |t| t.get());
+    rec.log_static(
+        "search/threshold_g",
+        &SeriesLines::new()
+            .with_names(["threshold"])
+            .with_colors([Color::from_rgb(200, 0, 160)])
+            .with_widths([2.0]),
+    )?;
+    rec.send_columns(
+        "search/threshold_g",
+        [TimeColumn::new_duration_nanos(SEARCH_TIME, [0, now])],
+        Scalars::new([grams, grams]).columns_of_unit_batches()?,
+    )
 }
 
 /// Flushes and closes the recording (writes the footer).

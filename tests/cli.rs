@@ -14,3 +14,4 @@ mod scene_kind;
 mod smooth_cmd;
 mod sweep;
 mod teachers;
+mod viewer;

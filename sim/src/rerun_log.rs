@@ -1,9 +1,17 @@
 //! rerun logging of rice-serving rollouts (feature `rerun`): the static
 //! scene once under `world/...`, then per recorded frame, under
-//! `attempt/<label>/...`, the robot parts (a static shape plus a temporal
-//! `Transform3D`), the grains (`Points3D` coloured by region), the spoon's
-//! path, and the region masses and the scale reading as `Scalars`, all on
-//! the `sim_time` timeline (s). Several attempts can share one recording.
+//! `attempt/<label>/...`, the robot parts (a shape at the attempt's start
+//! plus a `Transform3D` per frame), the grains (`Points3D` coloured by
+//! region), the spoon's path, and the region masses and the scale reading
+//! as `Scalars`. Several attempts can share one recording.
+//!
+//! Two timelines: `sim_time` (s) starts at 0 for every attempt, so the
+//! attempts lie on top of each other there; [`SEARCH_TIME`] lays them end
+//! to end in the order they were rolled out, each cleared
+//! [`HOLD_S`] after it ends, so that one attempt is on show at a time.
+//! The first attempt logged into a recording also sends the default
+//! blueprint ([`send_blueprint`]): a 3D view framed on the table and the
+//! bowls, the masses, the verdicts and the search on [`SEARCH_TIME`].
 //!
 //! Logging errors never fail a rollout: they are counted
 //! ([`RolloutLogger::errors`]).
@@ -11,8 +19,9 @@
 use rapier3d::na::Isometry3;
 use rapier3d::na::{Point3, Vector3};
 use rerun::{
-    Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, LineStrips3D, Mesh3D, Points3D,
-    Quaternion, RecordingStream, Scalars, TextLog, Transform3D,
+    AsComponents, Boxes3D, Capsules3D, Clear, Color, Cylinders3D, Ellipsoids3D, EntityPath,
+    FillMode, LineStrips3D, Mesh3D, Points3D, Quaternion, RecordingStream, RecordingStreamError,
+    Scalars, SeriesLines, TextLog, Transform3D,
 };
 
 use crate::rice::config::SceneConfig;
@@ -20,6 +29,29 @@ use crate::rice::geometry::{Piece, SceneGeometry};
 use crate::rice::record::RegionMasses;
 use crate::rice::regions::Region;
 use crate::rice::rollout::{KinPart, RolloutFrame, RolloutObserver, RolloutStart};
+
+mod blueprint;
+pub use blueprint::{send_blueprint, Framing};
+
+/// The timeline on which the attempts lie end to end, in the order they
+/// were rolled out (a duration, s); the search's records (`search/...`,
+/// logged by the `psps` binary) get the time at which their attempt ended.
+pub const SEARCH_TIME: &str = "search_time";
+
+/// How long an attempt's last frame stays on show on [`SEARCH_TIME`]
+/// before it is cleared and the next attempt starts (s).
+pub const HOLD_S: f64 = 1.0;
+
+/// The mass series of an attempt (`attempt/<label>/mass_g/<name>`) and
+/// their colours in the plot.
+pub const MASS_SERIES: [(&str, [u8; 3]); 6] = [
+    ("spoon", [240, 160, 0]),
+    ("target", [40, 170, 60]),
+    ("source", [40, 90, 220]),
+    ("spilled", [220, 50, 40]),
+    ("lost", [90, 90, 90]),
+    ("scale_target", [20, 100, 40]),
+];
 
 fn quat(iso: &Isometry3<f64>) -> Quaternion {
     let q = iso.rotation.quaternion();
@@ -35,16 +67,31 @@ fn rgb(c: [u8; 3]) -> Color {
     Color::from_rgb(c[0], c[1], c[2])
 }
 
-/// Logs pieces (posed in the entity's frame) as static shapes at `path`
+/// Logs pieces (posed in the entity's frame) as shapes at `path`
 /// (boxes), `path/cylinders`, `path/spheres`, `path/capsules` and
 /// `path/hulls` (the convex hulls of meshes, one `Mesh3D` of all of them, the
-/// vertices posed in the entity's frame).
+/// vertices posed in the entity's frame); static unless `temporal` (then
+/// at the current time), filled when `solid`, else see-through.
 fn log_pieces(
     rec: &RecordingStream,
     path: &str,
     pieces: &[Piece],
     color: [u8; 3],
-) -> Result<(), rerun::RecordingStreamError> {
+    temporal: bool,
+    solid: bool,
+) -> Result<(), RecordingStreamError> {
+    let fill = if solid {
+        FillMode::Solid
+    } else {
+        FillMode::TransparentFillMajorWireframe
+    };
+    let put = |path: EntityPath, a: &dyn AsComponents| {
+        if temporal {
+            rec.log(path, a)
+        } else {
+            rec.log_static(path, a)
+        }
+    };
     let mut bc = Vec::new();
     let mut bh = Vec::new();
     let mut bq = Vec::new();
@@ -100,60 +147,106 @@ fn log_pieces(
         }
     }
     if !hv.is_empty() {
-        rec.log_static(
-            format!("{path}/hulls"),
+        put(
+            format!("{path}/hulls").into(),
             &Mesh3D::new(hv)
                 .with_triangle_indices(ht)
                 .with_albedo_factor([color[0], color[1], color[2], 255]),
         )?;
     }
     if !sc.is_empty() {
-        rec.log_static(
-            format!("{path}/spheres"),
-            &Ellipsoids3D::from_centers_and_half_sizes(sc, sr).with_colors([rgb(color)]),
+        put(
+            format!("{path}/spheres").into(),
+            &Ellipsoids3D::from_centers_and_half_sizes(sc, sr)
+                .with_colors([rgb(color)])
+                .with_fill_mode(fill),
         )?;
     }
     if !kc.is_empty() {
-        rec.log_static(
-            format!("{path}/capsules"),
+        put(
+            format!("{path}/capsules").into(),
             &Capsules3D::from_lengths_and_radii(kl, kr)
                 .with_translations(kc)
                 .with_quaternions(kq)
-                .with_colors([rgb(color)]),
+                .with_colors([rgb(color)])
+                .with_fill_mode(fill),
         )?;
     }
     if !bc.is_empty() {
-        rec.log_static(
-            path,
+        put(
+            path.into(),
             &Boxes3D::from_centers_and_half_sizes(bc, bh)
                 .with_quaternions(bq)
-                .with_colors([rgb(color)]),
+                .with_colors([rgb(color)])
+                .with_fill_mode(fill),
         )?;
     }
     if !cc.is_empty() {
-        rec.log_static(
-            format!("{path}/cylinders"),
+        put(
+            format!("{path}/cylinders").into(),
             &Cylinders3D::from_lengths_and_radii(cl, cr)
                 .with_centers(cc)
                 .with_quaternions(cq)
-                .with_colors([rgb(color)]),
+                .with_colors([rgb(color)])
+                .with_fill_mode(fill),
         )?;
     }
     Ok(())
 }
 
 /// Logs the static scene under `world/` (floor, table, source, target).
+/// The floor is drawn as a thin patch under the table and the robot's base
+/// (the scene's floor slab is many metres wide, and would set the viewer's
+/// framing); the viewer's grid marks the rest of the floor plane (z = 0).
 pub fn log_scene(
     rec: &RecordingStream,
     geom: &SceneGeometry,
     cfg: &SceneConfig,
-) -> Result<(), rerun::RecordingStreamError> {
-    log_pieces(rec, "world/floor", &geom.floor, [90, 90, 90])?;
-    log_pieces(rec, "world/table", &geom.table.pieces, [160, 120, 80])?;
-    log_pieces(rec, "world/source", &geom.source.pieces, cfg.source.color)?;
-    log_pieces(rec, "world/target", &geom.target.pieces, cfg.target.color)?;
+) -> Result<(), RecordingStreamError> {
+    let t = &geom.table;
+    // the robot's base stands at the origin
+    let (x0, x1) = (t.x[0].min(-FLOOR_BASE_HALF), t.x[1].max(FLOOR_BASE_HALF));
+    let (y0, y1) = (t.y[0].min(-FLOOR_BASE_HALF), t.y[1].max(FLOOR_BASE_HALF));
+    let m = FLOOR_MARGIN;
+    let floor = [Piece::Box {
+        pose: Isometry3::translation(
+            (x0 + x1) / 2.0,
+            (y0 + y1) / 2.0,
+            -FLOOR_PATCH_HALF_THICKNESS,
+        ),
+        half: [
+            (x1 - x0) / 2.0 + m,
+            (y1 - y0) / 2.0 + m,
+            FLOOR_PATCH_HALF_THICKNESS,
+        ],
+    }];
+    log_pieces(rec, "world/floor", &floor, [150, 150, 150], false, true)?;
+    log_pieces(rec, "world/table", &t.pieces, [160, 120, 80], false, true)?;
+    log_pieces(
+        rec,
+        "world/source",
+        &geom.source.pieces,
+        cfg.source.color,
+        false,
+        true,
+    )?;
+    log_pieces(
+        rec,
+        "world/target",
+        &geom.target.pieces,
+        cfg.target.color,
+        false,
+        true,
+    )?;
     Ok(())
 }
+
+/// Half-width of the robot's base on the floor patch (m).
+const FLOOR_BASE_HALF: f64 = 0.3;
+/// How far the floor patch reaches past the table and the base (m).
+const FLOOR_MARGIN: f64 = 0.1;
+/// Half-thickness of the floor patch (m).
+const FLOOR_PATCH_HALF_THICKNESS: f64 = 0.005;
 
 /// Logs one rollout into a recording.
 pub struct RolloutLogger<'a> {
@@ -163,11 +256,16 @@ pub struct RolloutLogger<'a> {
     path_pts: Vec<[f32; 3]>,
     frames: usize,
     errors: usize,
+    /// Where this attempt starts on [`SEARCH_TIME`] (s).
+    search_t0: f64,
 }
 
 impl<'a> RolloutLogger<'a> {
-    /// Starts logging attempt `attempt`: logs the static scene and each
-    /// part's shape once.
+    /// Starts logging attempt `attempt`: logs the static scene, each part's
+    /// shape at the attempt's start and the style of the mass series. The
+    /// attempt starts on [`SEARCH_TIME`] where the previous one logged on
+    /// this thread ended (the timelines are per thread); the first one also
+    /// sends the default blueprint. Resets this thread's time of `rec`.
     pub(crate) fn new(
         rec: &'a RecordingStream,
         attempt: &str,
@@ -176,6 +274,7 @@ impl<'a> RolloutLogger<'a> {
         cfg: &SceneConfig,
     ) -> Self {
         let prefix = format!("attempt/{attempt}");
+        let previous = rec.now().get(&SEARCH_TIME.into()).map(|t| t.get());
         let mut l = RolloutLogger {
             rec,
             prefix,
@@ -183,7 +282,15 @@ impl<'a> RolloutLogger<'a> {
             path_pts: Vec::new(),
             frames: 0,
             errors: 0,
+            search_t0: previous.map_or(0.0, |ns| ns as f64 * 1e-9),
         };
+        if previous.is_none() {
+            let r = send_blueprint(rec, &Framing::of(geom, cfg.total_mass_g()));
+            l.check(r);
+        }
+        // the attempt's rows carry its own timelines only
+        rec.reset_time();
+        l.set_time(0.0);
         let r = log_scene(rec, geom, cfg);
         l.check(r);
         for p in parts {
@@ -193,17 +300,34 @@ impl<'a> RolloutLogger<'a> {
             } else {
                 [220, 220, 230]
             };
-            let r = log_pieces(rec, &path, &p.pieces, color);
+            // the arm see-through (it would hide the bowls), the spoon solid
+            let r = log_pieces(rec, &path, &p.pieces, color, true, p.name == "spoon");
             l.check(r);
             l.part_paths.push(path);
+        }
+        for (name, c) in MASS_SERIES {
+            let r = rec.log_static(
+                format!("{}/mass_g/{name}", l.prefix),
+                &SeriesLines::new()
+                    .with_names([name])
+                    .with_colors([rgb(c)])
+                    .with_widths([2.0]),
+            );
+            l.check(r);
         }
         l
     }
 
-    fn check(&mut self, r: Result<(), rerun::RecordingStreamError>) {
+    fn check(&mut self, r: Result<(), RecordingStreamError>) {
         if r.is_err() {
             self.errors += 1;
         }
+    }
+
+    /// Sets sim time `t` (s) and the matching [`SEARCH_TIME`].
+    fn set_time(&self, t: f64) {
+        self.rec.set_duration_secs("sim_time", t);
+        self.rec.set_duration_secs(SEARCH_TIME, self.search_t0 + t);
     }
 
     /// Logging calls that failed.
@@ -225,7 +349,7 @@ impl<'a> RolloutLogger<'a> {
         bowl: &[f32; 3],
     ) {
         let rec = self.rec;
-        rec.set_duration_secs("sim_time", t);
+        self.set_time(t);
         for (k, pose) in poses.iter().enumerate() {
             let r = rec.log(
                 self.part_paths[k].as_str(),
@@ -255,14 +379,15 @@ impl<'a> RolloutLogger<'a> {
 
     fn log_masses(&mut self, m: &RegionMasses, scale_g: f64) {
         let rec = self.rec;
-        for (name, v) in [
-            ("spoon", m.spoon_g),
-            ("target", m.target_g),
-            ("source", m.source_g),
-            ("spilled", m.spilled_g()),
-            ("lost", m.lost_g),
-            ("scale_target", scale_g),
-        ] {
+        let values = [
+            m.spoon_g,
+            m.target_g,
+            m.source_g,
+            m.spilled_g(),
+            m.lost_g,
+            scale_g,
+        ];
+        for ((name, _), v) in MASS_SERIES.iter().zip(values) {
             let r = rec.log(
                 format!("{}/mass_g/{name}", self.prefix),
                 &Scalars::single(v),
@@ -271,10 +396,12 @@ impl<'a> RolloutLogger<'a> {
         }
     }
 
-    /// Logs the final masses and the whole spoon path at sim time `t` (s).
+    /// Logs the final masses and the whole spoon path at sim time `t` (s),
+    /// then, [`HOLD_S`] later on [`SEARCH_TIME`] only, clears the attempt's
+    /// 3D entities (robot, grains, spoon path), where the next one starts.
     pub(crate) fn finish(&mut self, t: f64, masses: &RegionMasses) {
         let rec = self.rec;
-        rec.set_duration_secs("sim_time", t);
+        self.set_time(t);
         let r = rec.log(
             format!("{}/spoon_path", self.prefix),
             &LineStrips3D::new([self.path_pts.clone()]).with_radii([0.002]),
@@ -283,7 +410,8 @@ impl<'a> RolloutLogger<'a> {
         let r = rec.log(
             format!("{}/log", self.prefix),
             &TextLog::new(format!(
-                "final: target {:.2} g, spoon {:.2} g, source {:.2} g, spilled {:.2} g, lost {:.2} g",
+                "{}: final: target {:.2} g, spoon {:.2} g, source {:.2} g, spilled {:.2} g, lost {:.2} g",
+                self.prefix.trim_start_matches("attempt/"),
                 masses.target_g,
                 masses.spoon_g,
                 masses.source_g,
@@ -292,6 +420,16 @@ impl<'a> RolloutLogger<'a> {
             )),
         );
         self.check(r);
+        rec.disable_timeline("sim_time");
+        rec.set_duration_secs(SEARCH_TIME, self.search_t0 + t + HOLD_S);
+        for (what, clear) in [
+            ("robot", Clear::recursive()),
+            ("particles", Clear::flat()),
+            ("spoon_path", Clear::flat()),
+        ] {
+            let r = rec.log(format!("{}/{what}", self.prefix), &clear);
+            self.check(r);
+        }
     }
 }
 

@@ -59,8 +59,14 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
     let mut rows: BTreeMap<String, usize> = BTreeMap::new();
     let mut point_rows = 0;
     let mut target_vals = Vec::new();
+    let clear = rerun::Clear::descriptor_is_recursive().component;
+    let mut entities = std::collections::BTreeSet::new();
     for c in &chunks {
-        *rows.entry(c.entity_path().to_string()).or_default() += c.num_rows();
+        entities.insert(c.entity_path().to_string());
+        // the frames' rows: not the static styles, not the clears at the end
+        if !c.is_static() && !c.components_identifiers().any(|k| k == clear) {
+            *rows.entry(c.entity_path().to_string()).or_default() += c.num_rows();
+        }
         if c.entity_path() == &"attempt/a1/particles".into() {
             for s in c.iter_slices::<[f32; 3]>(Points3D::descriptor_positions().component) {
                 assert!(!s.is_empty() && s.len() <= 400);
@@ -81,7 +87,7 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
         "/world/target",
         "/world/source/cylinders",
     ] {
-        assert!(rows.contains_key(e), "missing {e}");
+        assert!(entities.contains(e), "missing {e}");
     }
     let n = records[0].samples.t.len();
     assert!(n > 100);
@@ -95,10 +101,10 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
             let k = format!("/attempt/{a}/{e}");
             assert_eq!(rows.get(&k).copied(), Some(n), "{k}");
         }
-        // the spoon's Transform3D per frame plus its static shape
+        // the spoon's Transform3D per frame plus its shape at the start
         let k = format!("/attempt/{a}/robot/spoon");
         assert_eq!(rows.get(&k).copied(), Some(n + 1), "{k}");
-        assert!(rows.contains_key(&format!("/attempt/{a}/spoon_path")));
+        assert!(entities.contains(&format!("/attempt/{a}/spoon_path")));
     }
     assert_eq!(point_rows, n);
     let logged: Vec<f64> = records[0]
