@@ -64,7 +64,8 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
     for c in &chunks {
         entities.insert(c.entity_path().to_string());
         // the frames' rows: not the static styles, not the clears at the end
-        if !c.is_static() && !c.components_identifiers().any(|k| k == clear) {
+        let frame = !c.is_static() && !c.components_identifiers().any(|k| k == clear);
+        if frame {
             *rows.entry(c.entity_path().to_string()).or_default() += c.num_rows();
         }
         if c.entity_path() == &"attempt/a1/particles".into() {
@@ -73,7 +74,7 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
                 point_rows += 1;
             }
         }
-        if c.entity_path() == &"attempt/a1/mass_g/target".into() {
+        if frame && c.entity_path() == &"attempt/a1/mass_g/target".into() {
             assert!(c.timelines().contains_key(&"sim_time".into()));
             for v in c.iter_slices::<f64>(Scalars::descriptor_scalars().component) {
                 target_vals.push(v[0]);
