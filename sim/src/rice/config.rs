@@ -230,6 +230,22 @@ pub struct BowlConfig {
     pub color: [u8; 3],
 }
 
+/// The one check of a scene's `kind`: before the schema is applied (another kind of scene would fail on
+/// its first unknown field) and in [`SceneConfig::validate`].
+fn check_kind(kind: &str, file: &Path) -> Result<(), SceneError> {
+    if kind == "rice-serving" {
+        return Ok(());
+    }
+    Err(SceneError::Invalid {
+        file: file.to_path_buf(),
+        field: "kind".into(),
+        message: format!(
+            "this is a `{kind}` scene; this needs a rice-serving scene \
+             (kind = \"rice-serving\", e.g. --scene rice-serving)"
+        ),
+    })
+}
+
 impl BowlConfig {
     /// The radius of a circle around the bowl's outside (m): the inner polygon's corner radius plus
     /// the wall. What must fit on the table and clear the other bowl.
@@ -331,16 +347,7 @@ impl SceneConfig {
         // says nothing of the real mistake.
         if let Ok(table) = text.parse::<toml::Table>() {
             if let Some(kind) = table.get("kind").and_then(|k| k.as_str()) {
-                if kind != "rice-serving" {
-                    return Err(SceneError::Invalid {
-                        file: file.to_path_buf(),
-                        field: "kind".into(),
-                        message: format!(
-                            "this is a `{kind}` scene; this needs a rice-serving scene \
-                             (kind = \"rice-serving\", e.g. --scene rice-serving)"
-                        ),
-                    });
-                }
+                check_kind(kind, file)?;
             }
         }
         let cfg: SceneConfig = toml::from_str(text).map_err(|e| SceneError::Parse {
@@ -403,12 +410,7 @@ impl SceneConfig {
                 ))
             }
         };
-        if self.kind != "rice-serving" {
-            return Err(bad(
-                "kind",
-                format!("expected \"rice-serving\", found {:?}", self.kind),
-            ));
-        }
+        check_kind(&self.kind, file)?;
         if let Some(d) = self.delta0 {
             pos("delta0", d)?;
         }
