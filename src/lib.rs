@@ -23,3 +23,4 @@ pub mod run_rice;
 pub mod scene;
 pub mod smooth_cmd;
 pub mod sweep;
+pub mod teacher_cli;

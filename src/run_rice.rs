@@ -17,6 +17,7 @@ use crate::exit::{bad_input, internal};
 use crate::figures;
 use crate::run::{self, DemoSource, RunArgs, RunConfig, Summary};
 use crate::scene::Located;
+use crate::teacher_cli;
 
 /// The rice-serving extras of a run (`--threshold`, `--trials`, `--seed`, ...).
 #[derive(Debug, Clone)]
@@ -262,8 +263,8 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         }
     );
 
-    let choice = run::teacher_choice(&args.teacher)?;
-    let human = choice == run::TeacherChoice::Human;
+    let choice = teacher_cli::teacher_choice(&args.teacher)?;
+    let human = choice == teacher_cli::TeacherChoice::Human;
     if human && opts.trials > 1 {
         eprintln!(
             "note: --trials {} is for the oracle; a person answers each candidate once (one rollout shown)",
@@ -348,7 +349,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
             None,
         )
     };
-    let mut teacher = run::make_teacher(&choice, judged, show, &out, &loc.name, "rad")?;
+    let mut teacher = teacher_cli::make_teacher(&choice, judged, show, &out, &loc.name, "rad")?;
     let teacher_name = teacher.name();
     let outcome: SearchOutcome = psps::search(
         &demo,
