@@ -6,4 +6,5 @@ pub mod human;
 pub mod precheck;
 pub mod replay;
 pub mod scale;
+pub mod teachers;
 pub mod verdicts;

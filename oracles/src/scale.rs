@@ -287,6 +287,10 @@ impl<'a> ScaleOracle<'a> {
             .with_measurement("demo_mass_g", demo_g)
             .with_measurement("threshold_g", threshold_g)
             .with_measurement("spoon_mass_g", s.spoon_mass_g)
+            .with_measurement(
+                "scoop_mass_g",
+                rec.scooped_mass_g(&self.settled.scene().geometry().source),
+            )
             .with_measurement("source_mass_g", s.source_mass_g)
             .with_measurement("spilled_mass_g", s.spilled_mass_g)
             .with_measurement("lost_particles", s.lost_particles as f64)

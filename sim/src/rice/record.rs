@@ -4,6 +4,9 @@
 
 use serde::Serialize;
 
+use nalgebra::Point3;
+
+use super::geometry::Bowl;
 use super::regions::{LossKind, Region};
 
 /// Masses (g) per region at one instant.
@@ -329,6 +332,25 @@ impl RolloutRecord {
             .collect();
         v.sort_by(f64::total_cmp);
         v
+    }
+
+    /// Mass (g) in the spoon when the scoop ends: at the first sample after
+    /// the last one with the spoon's bowl centre inside `source`'s inner
+    /// volume (up to its rim), i.e. what the spoon carries away from the
+    /// container before any of the carry or the pour. 0 if the bowl never
+    /// entered the container; the spoon's mass at the last sample if it never
+    /// left. What a teacher who watches only the scoop would judge.
+    pub fn scooped_mass_g(&self, source: &Bowl) -> f64 {
+        let s = &self.samples;
+        let inside = |p: &[f64; 3]| source.contains(&Point3::new(p[0], p[1], p[2]), 0.0);
+        match s.bowl_pos.iter().rposition(inside) {
+            None => 0.0,
+            Some(i) => s
+                .masses
+                .get(i + 1)
+                .or(s.masses.last())
+                .map_or(0.0, |m| m.spoon_g),
+        }
     }
 
     /// Mass (g) whose last departure from the spoon happened over the target.
