@@ -243,17 +243,21 @@ fn find_max_brackets_a_safe_delta() {
         .max_safe_delta
         .expect("the shipped demo is safe, so some delta is");
     assert!(safe(lo), "the reported largest safe delta {lo} is unsafe");
-    match f.min_unsafe_delta {
-        Some(hi) => {
-            assert!(lo < hi && hi - lo <= 0.01 + 1e-12, "bracket [{lo}, {hi}]");
-            assert!(!safe(hi), "the reported first unsafe delta {hi} is safe");
-        }
-        None => assert_eq!(
-            lo, f.line_delta,
-            "no unsafe delta: the straight line is safe"
-        ),
-    }
-    assert!(f.line_delta > 0.0 && f.line_delta >= lo);
+    // The least-squares straight line leaves the demo's spoon path by far
+    // more than the tip-deviation limit, so an unsafe delta must be found.
+    let line = factory.candidate(&s.demo, f.line_delta).unwrap();
+    let line_report = pc.check(&line).unwrap();
+    assert!(
+        !line_report.result(Check::TipDeviation).unwrap().passed,
+        "the straight line keeps the spoon within the tip-deviation limit: {}",
+        line_report.lines().join("\n")
+    );
+    let hi = f
+        .min_unsafe_delta
+        .expect("the straight line is unsafe, so the search must report an unsafe delta");
+    assert!(lo < hi && hi - lo <= 0.01 + 1e-12, "bracket [{lo}, {hi}]");
+    assert!(!safe(hi), "the reported first unsafe delta {hi} is safe");
+    assert!(f.line_delta > 0.0 && f.line_delta >= hi);
 }
 
 /// Regression (issue 12): the pre-check once made its own candidates with the
