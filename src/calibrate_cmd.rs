@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::exit::{bad_input, internal};
 use crate::figures::{write_figure, Figure};
+use crate::figures_rice::{draw_legend, line_key};
 use crate::scene;
 
 /// `psps calibrate`'s flags.
@@ -273,7 +274,10 @@ impl Figure for HeapFigure<'_> {
         let rp = self.repose;
         root.fill(&WHITE).map_err(e)?;
         let xmax = rp.plate_radius_m * 1e3 * 1.1;
-        let ymax = (rp.height_m * 1e3 * 1.25).max(10.0).max(xmax * 0.3);
+        // the profile is the grains' tops above the plate; the heap's height
+        // is counted above the glued base layer, so its peak is the profile's top
+        let peak = rp.peak_z_m * 1e3;
+        let ymax = (peak * 1.2).max(10.0).max(xmax * 0.3);
         let title = format!(
             "{}: heap profile, angle of repose {}",
             self.food,
@@ -306,19 +310,19 @@ impl Figure for HeapFigure<'_> {
         ))
         .map_err(e)?
         .label("surface (highest grain top per bin)")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+        .legend(line_key(BLACK.stroke_width(2)));
         if let Some(f) = rp.fit {
             let line = [f.from, f.to].map(|x| (x * 1e3, (f.a + f.b * x) * 1e3));
             c.draw_series(LineSeries::new(line, RED.stroke_width(3)))
                 .map_err(e)?
                 .label(format!("flank fit: {:.1} deg", (-f.b).atan().to_degrees()))
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(3)));
+                .legend(line_key(RED.stroke_width(3)));
         }
         if let Some(t) = self.target {
             let blue = RGBColor(40, 90, 200);
             for deg in [t.lo, t.hi] {
                 // target slopes drawn from the peak
-                let h0 = rp.height_m * 1e3;
+                let h0 = peak;
                 let run = h0 / deg.to_radians().tan();
                 c.draw_series(LineSeries::new(
                     [
@@ -332,16 +336,8 @@ impl Figure for HeapFigure<'_> {
             c.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
                 .map_err(e)?
                 .label(format!("target {:.0}-{:.0} deg from the peak", t.lo, t.hi))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], blue.stroke_width(1))
-                });
+                .legend(line_key(blue.stroke_width(1)));
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
-        Ok(())
+        draw_legend(&mut c, SeriesLabelPosition::UpperRight)
     }
 }

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use psps::Trajectory;
 
@@ -26,6 +26,28 @@ pub struct MassPoint {
 
 /// Size of both figures (px).
 const SIZE: (u32, u32) = (900, 560);
+
+/// A legend key for a line series: a short line in `style`.
+pub fn line_key(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style)
+}
+
+/// Draws a chart's legend at `position`: the series labels on a
+/// translucent white box with a black border.
+pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    c: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    c.configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| x.to_string())
+}
 
 /// Writes Fig. 5 as PNG and SVG.
 pub fn write_fig5(
@@ -97,12 +119,12 @@ where
     .label(format!(
         "threshold {threshold_g:.1} g (50% of the demo's {demo_g:.1} g)"
     ))
-    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], orange.stroke_width(2)));
+    .legend(line_key(orange.stroke_width(2)));
     if let Some(d) = learned_delta {
         c.draw_series(LineSeries::new([(d, 0.0), (d, ymax)], BLUE.stroke_width(1)))
             .map_err(e)?
             .label(format!("learned delta {d:.5} rad"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(1)));
+            .legend(line_key(BLUE.stroke_width(1)));
     }
     let green = RGBColor(20, 160, 60);
     c.draw_series(
@@ -130,13 +152,7 @@ where
             .map(|(i, p)| Text::new(format!("{}", i + 1), (p.delta, p.grams), ("sans-serif", 13))),
     )
     .map_err(e)?;
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
-    Ok(())
+    draw_legend(&mut c, SeriesLabelPosition::LowerLeft)
 }
 
 /// Writes Fig. 6 as PNG and SVG.
@@ -225,16 +241,8 @@ where
             c.draw_series(LineSeries::new(lp, col.stroke_width(2)))
                 .map_err(e)?
                 .label(name.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
-                });
+                .legend(line_key(col.stroke_width(2)));
         }
     }
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(e)?;
-    Ok(())
+    draw_legend(&mut c, SeriesLabelPosition::UpperRight)
 }

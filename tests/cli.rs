@@ -6,6 +6,7 @@ mod compare;
 mod util;
 
 mod bad_input;
+mod calibrate_cmd;
 mod demo_2d;
 mod eval;
 mod run_feeding2d;

@@ -73,6 +73,9 @@ pub struct Repose {
     pub cone_angle_deg: f64,
     /// Heap height above the glued base layer (m).
     pub height_m: f64,
+    /// Top of the highest grain above the plate (m): the profile's peak
+    /// (`height_m` plus the base layer's 2 r).
+    pub peak_z_m: f64,
     /// Plate radius (m).
     pub plate_radius_m: f64,
     /// Grains poured.
@@ -256,11 +259,13 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
     }
     let rows = live_rows(&grains, &w, r, |p| p[2] > r);
     let (profile, fit) = flank(&rows, r, plate_r);
-    let height_m = profile.iter().map(|b| b.1).fold(0.0, f64::max) - 2.0 * r;
+    let peak_z_m = profile.iter().map(|b| b.1).fold(0.0, f64::max);
+    let height_m = peak_z_m - 2.0 * r;
     Repose {
         angle_deg: fit.map(|f| (-f.b).atan().to_degrees()),
         cone_angle_deg: (height_m / plate_r).atan().to_degrees(),
         height_m,
+        peak_z_m,
         plate_radius_m: plate_r,
         poured,
         on_plate: rows.len(),
