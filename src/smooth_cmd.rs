@@ -36,22 +36,51 @@ pub struct SmoothArgs {
     pub out: PathBuf,
 }
 
-/// `psps smooth`.
-pub fn execute(args: &SmoothArgs) -> Result<u8> {
-    if !(args.delta.is_finite() && args.delta >= 0.0) {
+/// The delta and endpoint weight of `psps smooth`, checked (bad input naming `--delta` or
+/// `--endpoint-weight`); the distance weights' configuration.
+pub fn check_args(delta: f64, endpoint_weight: f64) -> Result<psps::DistanceConfig> {
+    if !(delta.is_finite() && delta >= 0.0) {
         return Err(bad_input(format!(
-            "--delta: must be a finite number >= 0 (px or rad), got {}",
-            args.delta
+            "--delta: must be a finite number >= 0 (px or rad), got {delta}"
         )));
     }
     let dcfg = psps::DistanceConfig {
-        endpoint_weight: args.endpoint_weight,
+        endpoint_weight,
         ..psps::DistanceConfig::default()
     };
     dcfg.validate().map_err(flag_error)?;
-    exit::check_output_file("--out", &args.out)?;
-    let demo = Trajectory::read(&args.demo)?;
-    let demo_costs = [SplineRoughness.cost(&demo), FdRoughness.cost(&demo)];
+    Ok(dcfg)
+}
+
+/// What `psps smooth` computes: the candidate and the smoother's result.
+#[derive(Debug, Clone)]
+pub struct Smoothing {
+    /// The smoothest trajectory with `D <= delta² n` (the demo's times and names).
+    pub candidate: Trajectory,
+    /// The smoother's multiplier, distance D (unit²), activity and evaluations.
+    pub smoothed: psps::Smoothed,
+    /// The budget `delta² n` (unit²).
+    pub budget: f64,
+    /// The demo's spline roughness (unit²/s³) and finite-difference roughness (unit²/s⁴).
+    pub demo_costs: [f64; 2],
+    /// The candidate's spline and finite-difference roughness (unit²/s³, unit²/s⁴).
+    pub candidate_costs: [f64; 2],
+    /// Set when the smoother missed the budget ([`psps::Smoothed::budget_miss`]).
+    pub budget_miss: Option<String>,
+}
+
+/// The inner step as `psps smooth` runs it, with its checks: `delta` (rad or px, finite, >= 0),
+/// `endpoint_weight` (> 0), a demo whose roughness is finite (`source` names it in messages), a
+/// finite result. The Python package's `smooth` calls this too.
+pub fn smooth(
+    demo: &Trajectory,
+    source: &str,
+    delta: f64,
+    smoother: psps::SmootherKind,
+    endpoint_weight: f64,
+) -> Result<Smoothing> {
+    let dcfg = check_args(delta, endpoint_weight)?;
+    let demo_costs = [SplineRoughness.cost(demo), FdRoughness.cost(demo)];
     if demo_costs.iter().any(|c| !c.is_finite()) {
         let peak = demo
             .channels()
@@ -59,22 +88,19 @@ pub fn execute(args: &SmoothArgs) -> Result<u8> {
             .flatten()
             .fold(0.0_f64, |m, v| m.max(v.abs()));
         return Err(bad_input(format!(
-            "{}: the values are too large to smooth in double precision (largest |value| {peak:e}; \
+            "{source}: the values are too large to smooth in double precision (largest |value| {peak:e}; \
              the roughness overflows to {:e}): rescale the channels",
-            args.demo.display(),
             demo_costs[1]
         )));
     }
     let w = psps::weights(demo.times(), &dcfg);
-    let (cand, sm) = psps::candidate(&demo, args.delta, &w, args.smoother.into())
-        .map_err(|e| internal(format!("smoothing {}", args.demo.display()), e))?;
-    if let Some(miss) = sm.budget_miss(psps::budget(args.delta, demo.len())) {
-        eprintln!("psps smooth: warning: {miss}");
-    }
+    let (cand, sm) = psps::candidate(demo, delta, &w, smoother)
+        .map_err(|e| internal(format!("smoothing {source}"), e))?;
+    let budget = psps::budget(delta, demo.len());
     let cand_costs = [SplineRoughness.cost(&cand), FdRoughness.cost(&cand)];
     if !sm.distance.is_finite() || cand_costs.iter().any(|c| !c.is_finite()) {
         return Err(internal(
-            format!("smoothing {}", args.demo.display()),
+            format!("smoothing {source}"),
             anyhow::anyhow!(
                 "the result is not finite (D = {}, roughness {:e}, fd roughness {:e}); nothing written",
                 sm.distance,
@@ -83,6 +109,34 @@ pub fn execute(args: &SmoothArgs) -> Result<u8> {
             ),
         ));
     }
+    Ok(Smoothing {
+        candidate: cand,
+        budget_miss: sm.budget_miss(budget),
+        smoothed: sm,
+        budget,
+        demo_costs,
+        candidate_costs: cand_costs,
+    })
+}
+
+/// `psps smooth`.
+pub fn execute(args: &SmoothArgs) -> Result<u8> {
+    check_args(args.delta, args.endpoint_weight)?;
+    exit::check_output_file("--out", &args.out)?;
+    let demo = Trajectory::read(&args.demo)?;
+    let source = args.demo.display().to_string();
+    let s = smooth(
+        &demo,
+        &source,
+        args.delta,
+        args.smoother.into(),
+        args.endpoint_weight,
+    )?;
+    if let Some(miss) = &s.budget_miss {
+        eprintln!("psps smooth: warning: {miss}");
+    }
+    let (cand, sm, demo_costs, cand_costs) =
+        (&s.candidate, &s.smoothed, s.demo_costs, s.candidate_costs);
     cand.write_csv(&args.out)
         .map_err(|e| exit::write_failed("--out", &args.out, e))?;
     println!(
@@ -92,7 +146,7 @@ pub fn execute(args: &SmoothArgs) -> Result<u8> {
         demo.dim(),
         args.delta,
         sm.distance,
-        psps::budget(args.delta, demo.len()),
+        s.budget,
         if sm.active { "active" } else { "inactive: the straight line" },
         sm.lambda,
         sm.evaluations

@@ -49,19 +49,24 @@ pub fn schedule_for(
     cfg: &SearchConfig,
 ) -> Result<Box<dyn Schedule>, String> {
     Ok(match spec.schedule {
-        ScheduleKind::Pbisect => {
-            // the largest useful delta: past it every candidate is the straight line
-            let dmax = cfg.factory().line_delta(demo).map_err(|e| e.to_string())?;
-            Box::new(
-                ProbabilisticBisection::new(dmax, PBISECT_P)
-                    .and_then(|s| s.with_first_query(delta0.min(dmax / 2.0)))
-                    .map_err(|e| e.to_string())?,
-            )
-        }
+        ScheduleKind::Pbisect => Box::new(pbisect(delta0, demo, cfg)?),
         ScheduleKind::Paper => Box::new(
             PaperSchedule::new(delta0, spec.growth, spec.split).map_err(|e| e.to_string())?,
         ),
     })
+}
+
+/// The probabilistic bisection of a run: over [0, the line's delta] (past it every candidate is
+/// the straight line), first asking `delta0` (or half the range if smaller).
+pub fn pbisect(
+    delta0: f64,
+    demo: &Trajectory,
+    cfg: &SearchConfig,
+) -> Result<ProbabilisticBisection, String> {
+    let dmax = cfg.factory().line_delta(demo).map_err(|e| e.to_string())?;
+    ProbabilisticBisection::new(dmax, PBISECT_P)
+        .and_then(|s| s.with_first_query(delta0.min(dmax / 2.0)))
+        .map_err(|e| e.to_string())
 }
 
 /// The sweep row of a finished search.

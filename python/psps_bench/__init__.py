@@ -1,0 +1,35 @@
+"""psps-bench from Python: PSPS (Parameterized Similar Path Search) against simulated feeding tasks.
+
+The computations are the Rust library's (the same functions the ``psps`` CLI calls); this package
+converts types. Units: times in s, joint values in rad (rice-serving) or px (feeding-2d), masses in g.
+
+- ``Trajectory``: waypoints to and from numpy arrays and the CLI's CSV / JSON files.
+- ``smooth(demo, delta)``: the inner step, bit for bit ``psps smooth``.
+- ``search(teacher, demo, ...)``: Algorithm 1 with a Python teacher and, if you like, your own schedule.
+- ``load_run(dir)``, ``load_sweep(dir)``: what ``psps run`` / ``psps sweep`` wrote, read back.
+"""
+
+from ._native import (
+    Bracket,
+    Candidate,
+    Query,
+    Trajectory,
+    Verdict,
+    __version__,
+    search,
+    smooth,
+)
+from .records import load_run, load_sweep
+
+__all__ = [
+    "Bracket",
+    "Candidate",
+    "Query",
+    "Trajectory",
+    "Verdict",
+    "__version__",
+    "load_run",
+    "load_sweep",
+    "search",
+    "smooth",
+]
