@@ -217,6 +217,11 @@ pub struct CompareReport {
     pub threshold: Option<ThresholdFit>,
     /// Why there is no threshold fit, if there is none.
     pub threshold_note: Option<String>,
+    /// The logistic psychometric fit of the reference's verdicts against
+    /// the mass fraction ([`crate::teacher_fit`]), if one exists.
+    pub logistic: Option<psps_oracles::teachers::LogisticFit>,
+    /// Why there is no logistic fit, if there is none.
+    pub logistic_note: Option<String>,
     /// The candidates the two disagree on.
     pub disagreements: Vec<Disagreement>,
     /// Files written.
@@ -397,6 +402,17 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
         files.push(svg.display().to_string());
     }
 
+    let (logistic, logistic_note) = crate::teacher_fit::logistic_of(&samples, demo_mass_g);
+    if let (Some(f), Some(dm)) = (&logistic, demo_mass_g) {
+        files.extend(crate::teacher_fit::write_figure(
+            &samples,
+            dm,
+            f,
+            &teacher_names(&a),
+            &out_dir,
+        )?);
+    }
+
     let json_path = out_dir.join("compare.json");
     files.push(json_path.display().to_string());
     let report = CompareReport {
@@ -419,6 +435,8 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
         demo_mass_source,
         threshold,
         threshold_note,
+        logistic,
+        logistic_note,
         disagreements,
         files,
     };
@@ -453,7 +471,7 @@ fn single_scene(records: &[VerdictRecord], file: &Path) -> Result<String> {
 /// or on another line with the same id); returns the oracle's records (also
 /// written to `path`). Verdicts on candidates stored nowhere are left out
 /// (they show as unpaired).
-fn rejudge(
+pub fn rejudge(
     a: &[VerdictRecord],
     rj: &mut Rejudge,
     scene: &str,
@@ -620,6 +638,10 @@ pub fn report_text(r: &CompareReport) -> String {
         }
         (None, None) => {}
     }
+    t.push_str(&crate::teacher_fit::text(
+        r.logistic.as_ref(),
+        r.logistic_note.as_deref(),
+    ));
     if !r.disagreements.is_empty() {
         let _ = writeln!(t, "disagreements:");
         for d in &r.disagreements {

@@ -24,3 +24,4 @@ pub mod scene;
 pub mod smooth_cmd;
 pub mod sweep;
 pub mod teacher_cli;
+pub mod teacher_fit;

@@ -118,7 +118,7 @@ pub struct RunArgs {
     pub trials: usize,
 
     /// rice-serving: seed of the pile perturbation (0 = the settled pile as is); with --trials,
-    /// the base of the trial seeds.
+    /// the base of the trial seeds. Both scenes: the seed of a simulated teacher's draws.
     #[arg(long, default_value_t = 0, value_name = "S")]
     pub seed: u64,
 
@@ -139,12 +139,16 @@ pub struct RunArgs {
 
     /// Who judges: `oracle` (the scene's automated teacher), `human` (you, at the terminal: one
     /// line per candidate, `y`, `n` or `n 2.5 4.0` with failure times), or `replay:FILE` (the
-    /// verdicts recorded in a verdicts.jsonl; fails loudly on a candidate it does not hold).
-    /// Every verdict is recorded to <out>/verdicts.jsonl.
+    /// verdicts recorded in a verdicts.jsonl; fails loudly on a candidate it does not hold), or a
+    /// simulated person judging through the oracle, seeded by --seed: `noisy:sigma=S` (threshold
+    /// x (1 + N(0, S)) per query), `flip:p=P` (the answer flipped with probability P), `strict:f=F`
+    /// / `lenient:f=F` (another threshold fraction), `myopic` (judges the mass scooped, not
+    /// delivered), `fitted:FILE` (a logistic curve fitted to a person's verdicts.jsonl); all
+    /// but flip need rice-serving. Every verdict is recorded to <out>/verdicts.jsonl.
     #[arg(
         long,
         default_value = "oracle",
-        value_name = "oracle|human|replay:FILE"
+        value_name = "oracle|human|replay:FILE|noisy:sigma=S|flip:p=P|strict:f=F|lenient:f=F|myopic|fitted:FILE"
     )]
     pub teacher: String,
 
@@ -365,7 +369,7 @@ pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
             args.threshold
         )));
     }
-    teacher_choice(&args.teacher)?;
+    crate::teacher_cli::check_teacher(&args.teacher, scene, args.threshold)?;
     rerun_target(args, Path::new("."), true)?; // the syntax, before any work
     if args.trials == 0 {
         return Err(bad_input("--trials: expected a whole number >= 1, found 0"));
@@ -814,14 +818,13 @@ fn execute_feeding2d(
     });
     #[cfg(not(feature = "rerun"))]
     let show = None;
-    let mut teacher = make_teacher(
+    let oracle = crate::teacher_cli::model_teacher(
         &choice,
         Box::new(GeometricOracle::new(scene.world.clone())),
-        show,
-        &out,
-        &loc.name,
-        "px",
+        args.seed,
+        |_| Err(bad_input("--teacher fitted: needs a rice-serving scene")),
     )?;
+    let mut teacher = make_teacher(&choice, oracle, show, &out, &loc.name, "px")?;
     let teacher_name = teacher.name();
     let outcome = run_feeding2d_with(&demo, cfg, teacher.as_mut(), &mut observer)?;
     drop(teacher);

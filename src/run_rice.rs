@@ -344,8 +344,20 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         });
         (Box::new(NoOracle), show)
     } else {
+        // fitted:FILE re-judges on a copy of the run's pile, apart from the run's attempts
+        let pile = teacher_cli::is_fitted(&choice).then(|| oracle.settled().clone());
+        let config = *oracle.config();
+        let fitted = |f: &Path| {
+            teacher_cli::fit_verdict_file(
+                f,
+                || teacher_cli::rice_rejudger(pile, &demo, config),
+                &loc.name,
+                &out,
+            )
+        };
+        let model = teacher_cli::model_teacher(&choice, Box::new(&mut oracle), opts.seed, fitted)?;
         (
-            psps::with_trials(&mut oracle, opts.trials, opts.seed).map_err(run::flag_error)?,
+            psps::with_trials(model, opts.trials, opts.seed).map_err(run::flag_error)?,
             None,
         )
     };

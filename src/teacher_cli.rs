@@ -1,15 +1,22 @@
-//! `--teacher`: which teacher judges the candidates, and the wrapping that
-//! records every verdict. Shared by `psps run` on both scenes.
+//! `--teacher`: which teacher judges the candidates (the oracle, a person,
+//! a replay, or a simulated person wrapping the oracle), and the wrapping
+//! that records every verdict. Shared by `psps run` on both scenes; library
+//! functions, so that sweeps and the Python package build the same teachers.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use psps::Teacher;
+use psps_oracles::teachers::{
+    fit_logistic, keys as tkeys, FittedModel, ModelSpec, ModelTeacher, MODEL_FORMS,
+};
+use psps_oracles::verdicts::{read_verdicts, VerdictRecord};
 
 use crate::exit::{bad_input, internal};
+use crate::scene::Scene;
 
 /// Who judges the candidates (`--teacher`).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum TeacherChoice {
     /// The scene's automated oracle.
     Oracle,
@@ -17,20 +24,184 @@ pub enum TeacherChoice {
     Human,
     /// Recorded verdicts.
     Replay(PathBuf),
+    /// A simulated person judging through the oracle
+    /// ([`psps_oracles::teachers`]: `noisy:sigma=S`, `flip:p=P`, ...).
+    Model(ModelSpec),
 }
 
-/// Parses `--teacher`.
+/// Parses `--teacher`; a bad model parameter is bad input naming it.
 pub fn teacher_choice(s: &str) -> Result<TeacherChoice> {
     match s {
         "oracle" => Ok(TeacherChoice::Oracle),
         "human" => Ok(TeacherChoice::Human),
         _ => match s.strip_prefix("replay:") {
             Some(f) if !f.is_empty() => Ok(TeacherChoice::Replay(PathBuf::from(f))),
-            _ => Err(bad_input(format!(
-                "--teacher: expected `oracle`, `human` or `replay:FILE`, found `{s}`"
-            ))),
+            _ => match ModelSpec::parse(s) {
+                Ok(Some(m)) => Ok(TeacherChoice::Model(m)),
+                Ok(None) => Err(bad_input(format!(
+                    "--teacher: expected `oracle`, `human`, `replay:FILE`, {MODEL_FORMS}, found `{s}`"
+                ))),
+                Err(e) => Err(bad_input(format!("--teacher {e}"))),
+            },
         },
     }
+}
+
+/// Parses `--teacher` and checks it against the scene before any work: the
+/// mass models need rice-serving's scale oracle, `strict` must be above
+/// `--threshold` and `lenient` below it, and a `fitted:FILE` must be a
+/// readable verdict file.
+pub fn check_teacher(s: &str, scene: &Scene, threshold: f64) -> Result<TeacherChoice> {
+    let choice = teacher_choice(s)?;
+    let TeacherChoice::Model(m) = &choice else {
+        return Ok(choice);
+    };
+    if m.needs_mass() && !matches!(scene, Scene::RiceServing { .. }) {
+        return Err(bad_input(format!(
+            "--teacher {s}: this teacher judges by the scale oracle's masses, which only a rice-serving scene has; on feeding-2d use `flip:p=P` (or oracle, human, replay:FILE)"
+        )));
+    }
+    match *m {
+        ModelSpec::Strict { f } if f <= threshold => Err(bad_input(format!(
+            "--teacher {s}: f = {f} is not stricter than --threshold {threshold}: strict needs f above it (or use lenient:f={f})"
+        ))),
+        ModelSpec::Lenient { f } if f >= threshold => Err(bad_input(format!(
+            "--teacher {s}: f = {f} is not more lenient than --threshold {threshold}: lenient needs f below it (or use strict:f={f})"
+        ))),
+        ModelSpec::Fitted(ref f) => {
+            read_verdicts(f).map_err(|e| bad_input(format!("--teacher fitted: {e}")))?;
+            Ok(choice)
+        }
+        _ => Ok(choice),
+    }
+}
+
+/// `oracle` itself, or wrapped in the simulated person `--teacher` names
+/// ([`ModelTeacher`], its draws seeded by `seed`: the run's `--seed`).
+/// `fitted` fits a `fitted:FILE` model (see [`fit_verdict_file`]). Wrap the
+/// result in [`psps::with_trials`], not the other way round, so that each
+/// trial has its own draw.
+pub fn model_teacher<'a>(
+    choice: &TeacherChoice,
+    oracle: Box<dyn Teacher + 'a>,
+    seed: u64,
+    fitted: impl FnOnce(&Path) -> Result<FittedModel>,
+) -> Result<Box<dyn Teacher + 'a>> {
+    let TeacherChoice::Model(spec) = choice else {
+        return Ok(oracle);
+    };
+    let model = spec.clone().try_map_fitted(|f| fitted(&f))?;
+    Ok(Box::new(ModelTeacher::new(oracle, model, seed)))
+}
+
+/// Fits the logistic psychometric model to a person's verdicts in `file`:
+/// the masses come from the records themselves when every one carries
+/// `target_mass_g` and `demo_mass_g` (an oracle's or a model's file), else
+/// the stored candidates are re-judged as `psps compare` does, by the oracle
+/// `rejudger` builds, into `<out>/fitted_rejudged.jsonl`. The fit is printed
+/// and written to `<out>/fitted_model.json`. A file whose verdicts admit no
+/// fit (separated, one answer, too few) is bad input saying why.
+pub fn fit_verdict_file(
+    file: &Path,
+    rejudger: impl FnOnce() -> Result<crate::compare::Rejudge>,
+    scene: &str,
+    out: &Path,
+) -> Result<FittedModel> {
+    use psps_oracles::agreement::{pair_records, MassSample};
+    let shown = file.display().to_string();
+    let bad = |e: String| bad_input(format!("--teacher fitted:{shown}: {e}"));
+    let a = read_verdicts(file).map_err(|e| bad(e.to_string()))?;
+    let has = |r: &VerdictRecord, k: &str| r.measurements.get(k).is_some_and(|x| x.is_finite());
+    let (samples, rejudged) = if !a.is_empty()
+        && a.iter()
+            .all(|r| has(r, tkeys::TARGET_MASS_G) && has(r, tkeys::DEMO_MASS_G))
+    {
+        let x: Vec<(f64, bool)> = a
+            .iter()
+            .map(|r| {
+                let m = &r.measurements;
+                (m[tkeys::TARGET_MASS_G] / m[tkeys::DEMO_MASS_G], r.success)
+            })
+            .collect();
+        (x, None)
+    } else {
+        let mut rj = rejudger()?;
+        std::fs::create_dir_all(out)
+            .map_err(|e| internal(format!("creating {}", out.display()), e))?;
+        let path = out.join("fitted_rejudged.jsonl");
+        eprintln!("  fitted: re-judging the candidates stored in {shown} with the scale oracle");
+        let b = crate::compare::rejudge(&a, &mut rj, scene, &path)?;
+        let demo = rj
+            .demo_mass_g
+            .or_else(|| {
+                b.iter()
+                    .find_map(|r| r.measurements.get(tkeys::DEMO_MASS_G).copied())
+            })
+            .ok_or_else(|| bad("the oracle reported no demo mass".into()))?;
+        let pairing = pair_records(&a, &b);
+        let s: Vec<MassSample> = pairing
+            .pairs
+            .iter()
+            .filter_map(|&(i, j)| {
+                b[j].measurements
+                    .get(tkeys::TARGET_MASS_G)
+                    .map(|&mass_g| MassSample {
+                        reference_success: a[i].success,
+                        mass_g,
+                    })
+            })
+            .collect();
+        let x = s
+            .iter()
+            .map(|m| (m.mass_g / demo, m.reference_success))
+            .collect();
+        (x, Some(path))
+    };
+    let fit = fit_logistic(&samples).map_err(|e| bad(e.to_string()))?;
+    println!(
+        "  fitted teacher from {shown} ({} verdicts{}): {}",
+        samples.len(),
+        rejudged.map_or(String::new(), |p| format!(
+            ", masses re-judged into {}",
+            p.display()
+        )),
+        crate::teacher_fit::describe(&fit)
+    );
+    let json = out.join("fitted_model.json");
+    let body = serde_json::json!({ "file": shown, "fit": fit });
+    std::fs::create_dir_all(out)
+        .and_then(|()| std::fs::write(&json, format!("{body:#}\n")))
+        .map_err(|e| internal(format!("writing {}", json.display()), e))?;
+    Ok(FittedModel { fit, source: shown })
+}
+
+/// Whether `--teacher` is `fitted:FILE`.
+pub fn is_fitted(choice: &TeacherChoice) -> bool {
+    matches!(choice, TeacherChoice::Model(ModelSpec::Fitted(_)))
+}
+
+/// The oracle that re-judges a fitted teacher's verdicts on rice-serving: a
+/// scale oracle on `settled` (a copy of the run's pile, so the run's own
+/// attempts stay its own) with the run's threshold and seed.
+pub fn rice_rejudger(
+    settled: Option<psps_sim::rice::SettledScene>,
+    demo: &psps::Trajectory,
+    config: psps_oracles::scale::ScaleConfig,
+) -> Result<crate::compare::Rejudge> {
+    use psps_oracles::scale::ScaleOracle;
+    let settled = settled.ok_or_else(|| internal("fitted teacher", anyhow::anyhow!("no pile")))?;
+    let mut oracle = ScaleOracle::with_settled(settled, demo.clone(), config)
+        .map_err(|e| bad_input(e.to_string()))?;
+    let demo_mass_g = Some(
+        oracle
+            .demo_mass_g(config.perturb_seed)
+            .map_err(|e| bad_input(format!("fitted teacher: the demo: {e}")))?,
+    );
+    Ok(crate::compare::Rejudge {
+        teacher: Box::new(oracle),
+        demo: demo.clone(),
+        demo_mass_g,
+    })
 }
 
 /// Wraps `oracle` as `--teacher` asks, recording every verdict to
@@ -49,7 +220,7 @@ pub fn make_teacher<'a>(
     use psps_oracles::replay::ReplayTeacher;
     use psps_oracles::verdicts::{RecordingTeacher, VerdictWriter};
     let inner: Box<dyn Teacher + 'a> = match choice {
-        TeacherChoice::Oracle => oracle,
+        TeacherChoice::Oracle | TeacherChoice::Model(_) => oracle,
         TeacherChoice::Human => {
             let mut h = HumanTeacher::terminal()
                 .with_unit(unit)

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use crate::util::{human_run, psps, tmp};
+use crate::util::{human_run, json_lines as verdict_lines, psps, tmp};
 
 fn summary(dir: &Path) -> serde_json::Value {
     let mut s: serde_json::Value =
@@ -319,5 +319,384 @@ fn a_replay_file_from_another_setup_is_bad_input() {
             "no recorded verdict",
             "2 verdict(s)",
         ],
+    );
+}
+
+// ---- simulated teachers (issue 14): --teacher noisy|flip|strict|lenient|myopic|fitted ----
+
+#[test]
+fn bad_teacher_models_exit_2_naming_the_parameter() {
+    let d = tmp();
+    let run = |scene: &str, teacher: &str, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--scene",
+            scene,
+            "--teacher",
+            teacher,
+            "--rerun",
+            "off",
+        ];
+        args.extend_from_slice(extra);
+        psps(d.path(), &args)
+    };
+    let cases: &[(&str, &str, &[&str], &[&str])] = &[
+        (
+            "feeding-2d",
+            "noisy:sigma=-1",
+            &[],
+            &["--teacher noisy: sigma: expected a number >= 0, found -1"],
+        ),
+        (
+            "feeding-2d",
+            "flip:p=2",
+            &[],
+            &["--teacher flip: p: expected a number in [0, 1], found 2"],
+        ),
+        (
+            "feeding-2d",
+            "flip:q=0.1",
+            &[],
+            &["unknown parameter `q`", "the parameter is `p`"],
+        ),
+        (
+            "feeding-2d",
+            "noisy",
+            &[],
+            &["expected `noisy:sigma=VALUE`"],
+        ),
+        (
+            "feeding-2d",
+            "bogus",
+            &[],
+            &[
+                "--teacher: expected `oracle`",
+                "noisy:sigma=S",
+                "fitted:FILE",
+                "found `bogus`",
+            ],
+        ),
+        (
+            "feeding-2d",
+            "myopic",
+            &[],
+            &["--teacher myopic", "only a rice-serving scene", "flip:p=P"],
+        ),
+        (
+            "feeding-2d",
+            "noisy:sigma=0.1",
+            &[],
+            &["only a rice-serving scene"],
+        ),
+        (
+            "rice-serving",
+            "strict:f=0.4",
+            &[],
+            &["strict:f=0.4", "not stricter than --threshold 0.5"],
+        ),
+        (
+            "rice-serving",
+            "lenient:f=0.6",
+            &["--threshold", "0.5"],
+            &["not more lenient than --threshold 0.5"],
+        ),
+        (
+            "rice-serving",
+            "fitted:nowhere.jsonl",
+            &[],
+            &["--teacher fitted", "nowhere.jsonl"],
+        ),
+    ];
+    for (scene, teacher, extra, needles) in cases {
+        let o = run(scene, teacher, extra);
+        crate::util::assert_bad_input(&o, needles);
+    }
+}
+
+#[test]
+fn flip_on_feeding_2d_is_deterministic_per_seed_and_recorded_by_name() {
+    let d = tmp();
+    let run = |seed: &str, name: &str| {
+        let out = d.path().join(name);
+        let o = psps(
+            d.path(),
+            &[
+                "run",
+                "--scene",
+                "feeding-2d",
+                "--teacher",
+                "flip:p=0.3",
+                "--seed",
+                seed,
+                "--iterations",
+                "12",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        let v = verdict_lines(&out.join("verdicts.jsonl"));
+        for r in &v {
+            assert_eq!(r["teacher"], "flip:p=0.3");
+            let m = &r["measurements"];
+            // flipped iff the answer differs from the oracle's
+            let oracle = m["oracle_success"].as_f64().unwrap() == 1.0;
+            let flipped = m["teacher_flipped"].as_f64().unwrap() == 1.0;
+            assert_eq!(r["success"].as_bool().unwrap(), oracle != flipped);
+        }
+        v.iter()
+            .map(|r| {
+                (
+                    r["delta"].as_f64().unwrap(),
+                    r["success"].as_bool().unwrap(),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let a = run("1", "a");
+    assert_eq!(a, run("1", "b"), "same seed, same deltas and verdicts");
+    assert_ne!(a, run("2", "c"), "another seed, other draws");
+}
+
+/// Checks each record of a mass model: its verdict is its rule on the
+/// oracle's measurements, and the oracle's own answer is kept.
+fn check_mass_rule(
+    records: &[serde_json::Value],
+    measured: &str,
+    threshold_g: impl Fn(&serde_json::Value) -> f64,
+) {
+    assert!(!records.is_empty());
+    for r in records {
+        let m = &r["measurements"];
+        let x = m[measured].as_f64().unwrap();
+        let t = m["teacher_threshold_g"].as_f64().unwrap();
+        assert!((t - threshold_g(m)).abs() < 1e-9, "{r}");
+        let valid =
+            m["valid"].as_f64() == Some(1.0) && m["joint_limit_flags"].as_f64() == Some(0.0);
+        assert_eq!(r["success"].as_bool().unwrap(), valid && x >= t, "{r}");
+        let oracle = m["target_mass_g"].as_f64().unwrap() >= m["threshold_g"].as_f64().unwrap();
+        assert_eq!(
+            m["oracle_success"].as_f64().unwrap() == 1.0,
+            valid && oracle,
+            "{r}"
+        );
+    }
+}
+
+/// `psps run --teacher TEACHER EXTRA...` on the reduced rice scene in
+/// `dir`, into `dir/<name>`.
+fn rice(dir: &Path, teacher: &str, extra: &[&str], name: &str) -> crate::util::Output {
+    let scene = crate::util::reduced_scene(dir, 1000);
+    let out = dir.join(name);
+    let mut args = vec![
+        "run",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--teacher",
+        teacher,
+        "--skip-precheck",
+        "--rerun",
+        "off",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    psps(dir, &args)
+}
+
+/// [`rice`] into `dir/out`, which must succeed; its verdict lines.
+fn rice_run(dir: &Path, teacher: &str, extra: &[&str]) -> Vec<serde_json::Value> {
+    let o = rice(dir, teacher, extra, "out");
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    verdict_lines(&dir.join("out/verdicts.jsonl"))
+}
+
+#[test]
+fn lenient_on_rice_serving_judges_by_its_fraction() {
+    let d = tmp();
+    let v = rice_run(d.path(), "lenient:f=0.3", &["--iterations", "1"]);
+    assert_eq!(v[0]["teacher"], "lenient:f=0.3");
+    check_mass_rule(&v, "target_mass_g", |m| {
+        0.3 * m["demo_mass_g"].as_f64().unwrap()
+    });
+}
+
+#[test]
+fn myopic_on_rice_serving_judges_the_scoop_and_composes_with_trials() {
+    // 2 trials per candidate: the recorded verdict is the trials' quorum,
+    // each trial myopic on its own perturbed pile
+    let d = tmp();
+    let v = rice_run(
+        d.path(),
+        "myopic",
+        &["--iterations", "1", "--trials", "2", "--seed", "3"],
+    );
+    assert_eq!(v[0]["teacher"], "myopicx2");
+    let m = &v[0]["measurements"];
+    let get = |k: &str, i: usize| m[format!("{k}_{i}")].as_f64().unwrap();
+    let mut successes = 0;
+    for i in 0..2 {
+        let (scoop, target, threshold) = (
+            get("scoop_mass_g", i),
+            get("target_mass_g", i),
+            get("threshold_g", i),
+        );
+        // the spoon carries away at least what reaches the bowl
+        assert!(scoop >= target - 1e-9, "{m}");
+        assert_eq!(get("teacher_threshold_g", i), threshold);
+        let valid = get("valid", i) == 1.0 && get("joint_limit_flags", i) == 0.0;
+        successes += usize::from(valid && scoop >= threshold);
+    }
+    assert_eq!(m["successes"].as_f64().unwrap(), successes as f64, "{m}");
+    assert_eq!(v[0]["success"].as_bool().unwrap(), successes >= 1);
+}
+
+/// A verdict line with the oracle's masses (no candidate stored).
+fn mass_record(i: usize, fraction: f64, success: bool) -> String {
+    serde_json::json!({
+        "scene": "rice-serving", "candidate_id": format!("{i:016x}"), "iteration": i,
+        "delta": 0.01 * i as f64, "success": success, "teacher": "person",
+        "measurements": {"target_mass_g": 20.0 * fraction, "demo_mass_g": 20.0},
+    })
+    .to_string()
+}
+
+/// A verdict file `dir/name` of [`mass_record`]s, one per `(fraction, success)`.
+fn mass_file(dir: &Path, name: &str, answers: &[(f64, bool)]) -> std::path::PathBuf {
+    let lines: Vec<String> = answers
+        .iter()
+        .enumerate()
+        .map(|(i, &(f, s))| mass_record(i, f, s) + "\n")
+        .collect();
+    crate::util::write(dir, name, &lines.concat())
+}
+
+#[test]
+fn a_fitted_teacher_is_fitted_from_a_verdict_file_and_named_with_its_curve() {
+    let d = tmp();
+    // a person who accepts 0.5 of the demo about half the time, inconsistently near it
+    let answers = [
+        (0.2, false),
+        (0.3, false),
+        (0.4, false),
+        (0.45, true),
+        (0.5, false),
+        (0.55, true),
+        (0.6, false),
+        (0.65, true),
+        (0.7, true),
+        (0.8, true),
+    ];
+    let file = mass_file(d.path(), "person.jsonl", &answers);
+    let teacher = format!("fitted:{}", file.display());
+    let o = rice(d.path(), &teacher, &["--iterations", "1"], "fitted");
+    let out = d.path().join("fitted");
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout.contains("fitted teacher from") && o.stdout.contains("midpoint"),
+        "{}",
+        o.stdout
+    );
+    let fit: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("fitted_model.json")).unwrap())
+            .unwrap();
+    let mid = fit["fit"]["midpoint"].as_f64().unwrap();
+    assert!((0.4..0.6).contains(&mid), "{fit}");
+    let v = verdict_lines(&out.join("verdicts.jsonl"));
+    let name = v[0]["teacher"].as_str().unwrap();
+    assert!(
+        name.starts_with(&format!("{teacher}(midpoint={mid:.4},slope=")),
+        "{name}"
+    );
+    // its probability is the fitted curve at the delivered fraction
+    let m = &v[0]["measurements"];
+    let x = m["target_mass_g"].as_f64().unwrap() / m["demo_mass_g"].as_f64().unwrap();
+    let slope = fit["fit"]["slope"].as_f64().unwrap();
+    let p = 1.0 / (1.0 + (-slope * (x - mid)).exp());
+    assert!((m["teacher_p_success"].as_f64().unwrap() - p).abs() < 1e-12);
+
+    // a consistent person: separated verdicts, no maximum-likelihood curve
+    let sep = [(0.3, false), (0.4, false), (0.6, true), (0.7, true)];
+    let file = mass_file(d.path(), "consistent.jsonl", &sep);
+    let o = rice(d.path(), &format!("fitted:{}", file.display()), &[], "sep");
+    crate::util::assert_bad_input(&o, &["consistent.jsonl", "separated", "strict:f=", "0.500"]);
+}
+
+#[test]
+fn compare_prints_and_plots_the_logistic_fit_of_the_reference() {
+    let d = tmp();
+    let answers = [
+        (0.2, false),
+        (0.3, false),
+        (0.4, true),
+        (0.45, false),
+        (0.5, true),
+        (0.55, false),
+        (0.6, true),
+        (0.7, true),
+        (0.8, true),
+    ];
+    let person: Vec<String> = answers
+        .iter()
+        .enumerate()
+        .map(|(i, &(_, s))| {
+            serde_json::json!({
+                "scene": "rice-serving", "candidate_id": format!("{i:016x}"), "iteration": i,
+                "delta": 0.01 * i as f64, "success": s, "teacher": "person",
+            })
+            .to_string()
+        })
+        .collect();
+    let oracle: Vec<String> = answers
+        .iter()
+        .enumerate()
+        .map(|(i, &(f, _))| mass_record(i, f, f >= 0.5).replace("\"person\"", "\"scale\""))
+        .collect();
+    let a = crate::util::write(d.path(), "person.jsonl", &(person.join("\n") + "\n"));
+    let b = crate::util::write(d.path(), "oracle.jsonl", &(oracle.join("\n") + "\n"));
+    let out = d.path().join("cmp");
+    let args = |json: bool| {
+        let mut v = vec![
+            "compare".to_string(),
+            "--verdicts".into(),
+            a.display().to_string(),
+            "--against".into(),
+            b.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ];
+        if json {
+            v.push("--json".into());
+        }
+        v
+    };
+    let o = psps(
+        d.path(),
+        &args(false).iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stdout
+            .contains("logistic fit of the reference: P(success)"),
+        "{}",
+        o.stdout
+    );
+    let o = psps(
+        d.path(),
+        &args(true).iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    let r: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    let want = {
+        // the same fit computed by the library on the same (fraction, verdict) pairs
+        let xy: Vec<(f64, bool)> = answers.iter().map(|&(f, s)| (20.0 * f / 20.0, s)).collect();
+        psps_oracles::teachers::fit_logistic(&xy).unwrap()
+    };
+    assert_eq!(r["logistic"]["midpoint"].as_f64().unwrap(), want.midpoint);
+    assert_eq!(
+        r["logistic"]["slope_ci"][1].as_f64().unwrap(),
+        want.slope_ci[1]
+    );
+    assert!(
+        out.join("compare_logistic.png").is_file() && out.join("compare_logistic.svg").is_file()
     );
 }

@@ -47,6 +47,15 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// The JSON values of a JSON-lines file (e.g. verdicts.jsonl), one per line.
+pub fn json_lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 /// A fresh, empty directory under the system temp dir, removed when dropped.
 ///
 /// Our own few lines instead of the `tempfile` crate: as a dev-dependency it switched on features
