@@ -6,6 +6,7 @@ converts types. Units: times in s, joint values in rad (rice-serving) or px (fee
 - ``Trajectory``: waypoints to and from numpy arrays and the CLI's CSV / JSON files.
 - ``smooth(demo, delta)``: the inner step, bit for bit ``psps smooth``.
 - ``search(teacher, demo, ...)``: Algorithm 1 with a Python teacher and, if you like, your own schedule.
+- ``run(scene, out=dir, **flags)``: ``psps run`` itself, its records in ``dir``.
 - ``load_run(dir)``, ``load_sweep(dir)``: what ``psps run`` / ``psps sweep`` wrote, read back.
 """
 
@@ -19,7 +20,7 @@ from ._native import (
     search,
     smooth,
 )
-from .records import load_run, load_sweep
+from .records import load_run, load_sweep, run
 
 __all__ = [
     "Bracket",
@@ -30,6 +31,7 @@ __all__ = [
     "__version__",
     "load_run",
     "load_sweep",
+    "run",
     "search",
     "smooth",
 ]

@@ -79,3 +79,15 @@ def load_sweep(path: _Path) -> dict[str, Any]:
         flat.update(row["result"])
         runs.append(flat)
     return {"runs": runs, "summary_csv": summary_csv}
+
+
+def run(scene: str = "rice-serving", out: _Path | None = None, **flags: Any) -> dict[str, Any]:
+    """``psps run --scene SCENE --out OUT`` with ``flags`` as its options (``delta0=0.05`` is
+    ``--delta0 0.05``, ``skip_precheck=True`` is ``--skip-precheck``; see ``psps run --help``).
+
+    The CLI's own code runs (with the GIL released), so ``out`` gets exactly the records ``psps
+    run`` writes (summary.json, iterations.csv, learned.csv, verdicts.jsonl, run.rrd for
+    rice-serving, the figures). Returns ``load_run(out)``. Bad input raises ValueError with the
+    CLI's message."""
+    _native.run_cli(scene, None if out is None else Path(out), **flags)
+    return load_run(out)

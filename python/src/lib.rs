@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 
 mod errors;
 mod records;
+mod run;
 mod search;
 mod smooth;
 mod traj;
@@ -22,6 +23,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(search::search, m)?)?;
     m.add_function(wrap_pyfunction!(records::read_verdicts, m)?)?;
     m.add_function(wrap_pyfunction!(records::read_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(run::run_cli, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
