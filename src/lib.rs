@@ -20,6 +20,7 @@ pub mod precheck_cmd;
 pub mod rrd;
 pub mod run;
 pub mod run_rice;
+pub mod scan;
 pub mod scene;
 pub mod smooth_cmd;
 pub mod sweep;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use psps_bench::{
-    bridge, calibrate_cmd, compare, demo_cmd, eval_cmd, exit, judge_cmd, precheck_cmd, run,
+    bridge, calibrate_cmd, compare, demo_cmd, eval_cmd, exit, judge_cmd, precheck_cmd, run, scan,
     smooth_cmd, sweep,
 };
 
@@ -43,6 +43,9 @@ enum Command {
     /// Many runs over a grid of schedules and seeds: parallel, resumable, shardable; one JSON
     /// line per run in DIR/runs.jsonl.
     Sweep(sweep::SweepArgs),
+    /// Ground truth: roll out the candidate at each delta of a grid on K seeds with the noise-free
+    /// oracle; scan.csv, scan.json (delta* with a bootstrap 90% interval) and Fig. 5. Resumable.
+    Scan(scan::ScanArgs),
     /// Combine sweep folders (shards) into summary.csv and figures, one row per schedule.
     Merge(sweep::merge::MergeArgs),
     /// Compare verdicts: a human's against the oracle (re-judged) or against another verdict file.
@@ -67,6 +70,7 @@ fn dispatch(cli: &Cli) -> anyhow::Result<u8> {
         Command::Calibrate(a) => calibrate_cmd::execute(a),
         Command::Precheck(a) => precheck_cmd::execute(a),
         Command::Sweep(a) => sweep_cmd(a),
+        Command::Scan(a) => scan::execute(a),
         Command::Merge(a) => sweep::merge::merge(a)
             .map(|_| exit::OK)
             .map_err(|e| exit::bad_input(e.to_string())),

@@ -550,6 +550,38 @@ fn settled_for(path: &Path, food: Option<&str>) -> std::result::Result<SettledSc
     Ok(settled)
 }
 
+/// The demonstration and the scale oracle of a headless rice-serving job (a
+/// sweep run, a scan's rollout): the scene's demo, the pile settled once per
+/// process and perturbed by `seed` (0: as settled), the demo's mass on it
+/// already measured. The seam `psps scan` shares with the sweep until the
+/// task object owns this.
+pub fn sweep_oracle(
+    path: &Path,
+    food: Option<&str>,
+    threshold: f64,
+    seed: u64,
+) -> std::result::Result<(Trajectory, ScaleOracle<'static>), String> {
+    let settled = settled_for(path, food)?;
+    let demo = settled
+        .scene()
+        .demo()
+        .cloned()
+        .ok_or_else(|| format!("{}: the scene has no `demo`", path.display()))?;
+    let perturb = (seed != 0).then_some(seed);
+    let mut oracle = ScaleOracle::with_settled(
+        settled,
+        demo.clone(),
+        ScaleConfig {
+            threshold,
+            pile_seed: 0,
+            perturb_seed: perturb,
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    oracle.demo_mass_g(perturb).map_err(|e| e.to_string())?;
+    Ok((demo, oracle))
+}
+
 /// One sweep run on a rice-serving scene: the scene's demonstration, the
 /// pile perturbed by the run's seed (0: as settled), the scale oracle.
 pub fn sweep_run(
@@ -558,24 +590,12 @@ pub fn sweep_run(
     cfg: &psps::SearchConfig,
     delta0: f64,
 ) -> std::result::Result<crate::sweep::RunOutcome, String> {
-    let settled = settled_for(&loc.path, spec.food.as_deref())?;
-    let demo = settled
-        .scene()
-        .demo()
-        .cloned()
-        .ok_or_else(|| format!("{}: the scene has no `demo`", loc.path.display()))?;
-    let perturb = (spec.seed != 0).then_some(spec.seed);
-    let mut oracle = ScaleOracle::with_settled(
-        settled,
-        demo.clone(),
-        ScaleConfig {
-            threshold: spec.threshold_or_default(),
-            pile_seed: 0,
-            perturb_seed: perturb,
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    oracle.demo_mass_g(perturb).map_err(|e| e.to_string())?;
+    let (demo, mut oracle) = sweep_oracle(
+        &loc.path,
+        spec.food.as_deref(),
+        spec.threshold_or_default(),
+        spec.seed,
+    )?;
     let mut schedule = crate::sweep::exec::schedule_for(spec, delta0, &demo, cfg)?;
     let outcome = {
         let mut t =

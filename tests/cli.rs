@@ -11,6 +11,7 @@ mod demo_2d;
 mod eval;
 mod run_feeding2d;
 mod run_rice;
+mod scan;
 mod scene_kind;
 mod smooth_cmd;
 mod sweep;

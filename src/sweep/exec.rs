@@ -69,6 +69,16 @@ pub fn pbisect(
         .map_err(|e| e.to_string())
 }
 
+/// The demonstration and the oracle of a headless feeding-2d job (a sweep
+/// run, a scan's judgement): a fresh hand-drawn demo from `seed`, the
+/// geometric oracle of the scene's world.
+pub fn feeding2d_setup(scene: &feeding2d::Scene2d, seed: u64) -> (Trajectory, GeometricOracle) {
+    (
+        feeding2d::generate_demo(scene, seed),
+        GeometricOracle::new(scene.world.clone()),
+    )
+}
+
 /// The sweep row of a finished search.
 pub fn outcome_row(o: &SearchOutcome, final_mass_g: Option<f64>) -> RunOutcome {
     let successes: Vec<bool> = o.history.iter().map(|r| r.verdict.success).collect();
@@ -116,9 +126,8 @@ impl Executor for BenchExecutor {
         let delta0 = spec.delta0.unwrap_or_else(|| s.delta0());
         match s {
             Scene::Feeding2d(scene) => {
-                let demo = feeding2d::generate_demo(&scene, spec.seed);
+                let (demo, oracle) = feeding2d_setup(&scene, spec.seed);
                 let mut schedule = schedule_for(spec, delta0, &demo, &cfg)?;
-                let oracle = GeometricOracle::new(scene.world.clone());
                 let mut t =
                     psps::with_trials(oracle, spec.trials, spec.seed).map_err(|e| e.to_string())?;
                 let outcome = search(&demo, &cfg, schedule.as_mut(), t.as_mut())?;

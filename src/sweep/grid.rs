@@ -598,9 +598,7 @@ impl Grid {
     /// A fingerprint of the whole grid (FNV-1a of the sorted run ids), stored
     /// in the output folder so a resumed sweep can tell it is the same grid.
     pub fn fingerprint(&self) -> String {
-        let mut ids: Vec<String> = self.runs().iter().map(RunSpec::id).collect();
-        ids.sort();
-        format!("{:016x}", fnv1a(ids.join("\n").as_bytes()))
+        super::store::fingerprint_of(&self.runs().iter().map(RunSpec::id).collect())
     }
 }
 

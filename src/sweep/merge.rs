@@ -99,7 +99,7 @@ pub fn collect_rows(dirs: &[PathBuf]) -> Result<Vec<RunRow>, MergeError> {
         if !path.exists() {
             return Err(MergeError::NotASweep(dir.display().to_string()));
         }
-        let (rows, _, partial) = read_rows(&path)?;
+        let (rows, _, partial) = read_rows::<RunSpec, super::store::RunOutcome>(&path)?;
         if partial > 0 {
             eprintln!(
                 "merge: {}: ignoring a partial last line ({partial} bytes) of an interrupted sweep",

@@ -14,9 +14,10 @@ use std::time::Instant;
 
 use clap::Args;
 use rayon::prelude::*;
+use serde::Serialize;
 
 pub use grid::{Grid, RawGrid, RunSpec, Shard};
-pub use store::{RunOutcome, RunRow, RunStore};
+pub use store::{Job, Row, RunOutcome, RunRow, RunStore};
 
 /// Runs one sweep run. Implemented by the CLI over the real tasks, and by
 /// fakes in tests.
@@ -210,57 +211,24 @@ pub fn sweep(args: &SweepArgs, exec: &dyn Executor) -> Result<SweepReport, Sweep
             message,
         })?;
     }
-    let opened = RunStore::open(lock, &grid)?;
-    if opened.repaired_bytes > 0 {
-        eprintln!(
-            "sweep: {}: cut off a partial last line ({} bytes) left by an interrupted run",
-            args.out.join("runs.jsonl").display(),
-            opened.repaired_bytes
-        );
-    }
-    let pending: Vec<&RunSpec> = mine
-        .iter()
-        .filter(|r| !opened.done.contains_key(&r.id()))
-        .collect();
-    let skipped = mine.len() - pending.len();
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .max(1);
-    eprintln!(
-        "sweep: {} runs{}, {} already in {}, {} to run on {} job(s)",
-        mine.len(),
-        args.shard
-            .map_or(String::new(), |s| format!(" in shard {s}")),
-        skipped,
-        args.out.display(),
-        pending.len(),
-        jobs
-    );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .expect("a thread pool of at least one thread");
-    let progress = Progress::new(pending.len());
-    let errors = AtomicUsize::new(0);
-    let start = Instant::now();
-    let store = &opened.store;
-    let result: Result<(), SweepError> = pool.install(|| {
-        pending.par_iter().try_for_each(|spec| {
-            let t0 = Instant::now();
-            let outcome =
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| exec.execute(spec)))
-                    .unwrap_or_else(|p| Err(format!("the run panicked: {}", panic_text(&p))));
-            let result = outcome.unwrap_or_else(|e| {
-                errors.fetch_add(1, Ordering::Relaxed);
-                RunOutcome::failed(e)
-            });
-            let row = RunRow {
-                id: spec.id(),
-                params: (*spec).clone(),
-                result,
-            };
-            store.append(&row, t0.elapsed().as_secs_f64())?;
+    let json = serde_json::to_value(&grid).expect("a grid serializes");
+    let batch = Batch {
+        what: "sweep",
+        unit: "runs",
+        shard: args.shard,
+        jobs: args.jobs,
+    };
+    // The whole grid's ids make the fingerprint (a shard's folder is the grid's).
+    let all_ids: std::collections::BTreeSet<String> = grid.runs().iter().map(RunSpec::id).collect();
+    let report = run_batch(
+        lock,
+        &all_ids,
+        json,
+        &mine,
+        &batch,
+        &|spec: &RunSpec| exec.execute(spec),
+        &RunOutcome::failed,
+        &|row: &RunRow| {
             if !row.result.budget_misses.is_empty() {
                 eprintln!(
                     "sweep: warning: run {} ({}): the smoother missed its budget at query(ies) {:?} (the row's budget_misses)",
@@ -269,7 +237,111 @@ pub fn sweep(args: &SweepArgs, exec: &dyn Executor) -> Result<SweepReport, Sweep
                     row.result.budget_misses
                 );
             }
-            progress.tick(&row);
+            match &row.result.error {
+                Some(e) => format!("error: {e}"),
+                None => format!(
+                    "cost ratio {}, {} failure(s){}",
+                    row.result
+                        .cost_ratio
+                        .map_or("inf".into(), |r| format!("{r:.2}")),
+                    row.result.failures,
+                    if row.result.budget_misses.is_empty() {
+                        ""
+                    } else {
+                        "; the smoother missed its budget"
+                    }
+                ),
+            }
+        },
+    )?;
+    Ok(report)
+}
+
+/// How a batch names itself on stderr.
+#[derive(Debug, Clone, Copy)]
+pub struct Batch {
+    /// The command (`sweep`, `scan`).
+    pub what: &'static str,
+    /// What its jobs are called (`runs`, `rollouts`).
+    pub unit: &'static str,
+    /// The shard taken, if any.
+    pub shard: Option<Shard>,
+    /// Parallel jobs (`None`: all cores).
+    pub jobs: Option<usize>,
+}
+
+/// Runs a batch of jobs in the folder held by `lock`, the sweep's machinery
+/// for any job type: opens the folder for the batch whose job ids are `ids`
+/// (described by `description` in grid.json), skips the jobs already in
+/// runs.jsonl, runs the rest of `mine` on `batch.jobs` threads, and appends
+/// each row as it finishes. `exec` runs one job (a panic or an `Err` becomes
+/// the row `failed(message)`); `note` says on stderr what a row found.
+#[allow(clippy::too_many_arguments)]
+pub fn run_batch<J: Job, R: Serialize + serde::de::DeserializeOwned + Send>(
+    lock: store::FolderLock,
+    ids: &std::collections::BTreeSet<String>,
+    description: serde_json::Value,
+    mine: &[J],
+    batch: &Batch,
+    exec: &(dyn Fn(&J) -> Result<R, String> + Sync),
+    failed: &(dyn Fn(String) -> R + Sync),
+    note: &(dyn Fn(&Row<J, R>) -> String + Sync),
+) -> Result<SweepReport, SweepError> {
+    let dir = lock.dir().to_path_buf();
+    let opened = RunStore::open_batch::<J, R>(lock, ids, description)?;
+    let what = batch.what;
+    if opened.repaired_bytes > 0 {
+        eprintln!(
+            "{what}: {}: cut off a partial last line ({} bytes) left by an interrupted run",
+            dir.join("runs.jsonl").display(),
+            opened.repaired_bytes
+        );
+    }
+    let pending: Vec<&J> = mine
+        .iter()
+        .filter(|r| !opened.done.contains_key(&r.id()))
+        .collect();
+    let skipped = mine.len() - pending.len();
+    let jobs = batch
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let unit = batch.unit;
+    eprintln!(
+        "{what}: {} {unit}{}, {} already in {}, {} to run on {} job(s)",
+        mine.len(),
+        batch
+            .shard
+            .map_or(String::new(), |s| format!(" in shard {s}")),
+        skipped,
+        dir.display(),
+        pending.len(),
+        jobs
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .expect("a thread pool of at least one thread");
+    let progress = Progress::new(pending.len(), unit);
+    let errors = AtomicUsize::new(0);
+    let start = Instant::now();
+    let store = &opened.store;
+    let result: Result<(), SweepError> = pool.install(|| {
+        pending.par_iter().try_for_each(|spec| {
+            let t0 = Instant::now();
+            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| exec(spec)))
+                .unwrap_or_else(|p| Err(format!("the run panicked: {}", panic_text(&p))));
+            let result = outcome.unwrap_or_else(|e| {
+                errors.fetch_add(1, Ordering::Relaxed);
+                failed(e)
+            });
+            let row = Row {
+                id: spec.id(),
+                params: (*spec).clone(),
+                result,
+            };
+            store.append(&row, t0.elapsed().as_secs_f64())?;
+            progress.tick(&row.id, &note(&row));
             Ok(())
         })
     });
@@ -286,7 +358,7 @@ pub fn sweep(args: &SweepArgs, exec: &dyn Executor) -> Result<SweepReport, Sweep
     };
     if report.ran > 0 {
         eprintln!(
-            "sweep: {} runs in {:.1} s on {} job(s): {:.1} runs/min{}",
+            "{what}: {} {unit} in {:.1} s on {} job(s): {:.1} {unit}/min{}",
             report.ran,
             wall,
             jobs,
@@ -329,22 +401,23 @@ impl RunOutcome {
     }
 }
 
-/// Progress: a bar on a terminal, a line per run otherwise (CI logs).
+/// Progress: a bar on a terminal, a line per job otherwise (CI logs).
 struct Progress {
     bar: Option<indicatif::ProgressBar>,
     total: usize,
+    unit: &'static str,
     done: AtomicUsize,
     start: Instant,
 }
 
 impl Progress {
-    fn new(total: usize) -> Self {
+    fn new(total: usize, unit: &'static str) -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = indicatif::ProgressBar::new(total as u64);
             b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}  {msg}",
-                )
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{{bar:40}} {{pos}}/{{len}} {unit}  {{per_sec}}  ETA {{eta}}  {{msg}}"
+                ))
                 .expect("a valid template"),
             );
             b
@@ -352,45 +425,30 @@ impl Progress {
         Self {
             bar,
             total,
+            unit,
             done: AtomicUsize::new(0),
             start: Instant::now(),
         }
     }
 
-    fn tick(&self, row: &RunRow) {
+    fn tick(&self, id: &str, what: &str) {
         let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        let what = match &row.result.error {
-            Some(e) => format!("error: {e}"),
-            None => format!(
-                "cost ratio {}, {} failure(s){}",
-                row.result
-                    .cost_ratio
-                    .map_or("inf".into(), |r| format!("{r:.2}")),
-                row.result.failures,
-                if row.result.budget_misses.is_empty() {
-                    ""
-                } else {
-                    "; the smoother missed its budget"
-                }
-            ),
-        };
         match &self.bar {
             Some(b) => {
                 b.inc(1);
-                b.set_message(format!("{} {}", row.id, what));
+                b.set_message(format!("{id} {what}"));
             }
-            // Plain lines (CI logs): every run of a small sweep, about a hundred for a large one.
+            // Plain lines (CI logs): every job of a small batch, about a hundred for a large one.
             None if !n.is_multiple_of((self.total / 100).max(1)) && n != self.total => {}
             None => {
                 let el = self.start.elapsed().as_secs_f64();
                 let rate = n as f64 / el.max(1e-9);
                 let eta = (self.total - n) as f64 / rate;
                 eprintln!(
-                    "[{n}/{}] {} {}  ({:.1} runs/min, ETA {:.0} s)",
+                    "[{n}/{}] {id} {what}  ({:.1} {}/min, ETA {:.0} s)",
                     self.total,
-                    row.id,
-                    what,
                     rate * 60.0,
+                    self.unit,
                     eta
                 );
             }

@@ -20,9 +20,34 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::grid::{Grid, RunSpec};
+use super::grid::{fnv1a, Grid, RunSpec};
+
+/// One job of a batch kept in such a folder: a sweep run ([`RunSpec`]) or a
+/// scan's rollout (`crate::scan::ScanJob`). Its id names its row.
+pub trait Job: Clone + PartialEq + Serialize + DeserializeOwned + Send + Sync {
+    /// The stable id (16 hex digits), a function of the parameters only.
+    fn id(&self) -> String;
+    /// Every parameter as text, for messages.
+    fn canonical(&self) -> String;
+}
+
+impl Job for RunSpec {
+    fn id(&self) -> String {
+        RunSpec::id(self)
+    }
+    fn canonical(&self) -> String {
+        RunSpec::canonical(self)
+    }
+}
+
+/// The fingerprint of a batch: FNV-1a of its sorted job ids, one a line.
+pub fn fingerprint_of(ids: &BTreeSet<String>) -> String {
+    let joined: Vec<&str> = ids.iter().map(String::as_str).collect();
+    format!("{:016x}", fnv1a(joined.join("\n").as_bytes()))
+}
 
 /// What one run found. Every field is deterministic for a given [`RunSpec`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,16 +83,19 @@ pub struct RunOutcome {
     pub budget_misses: Vec<usize>,
 }
 
-/// One line of `runs.jsonl`.
+/// One line of `runs.jsonl`: a job, its id and what it found.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunRow {
-    /// [`RunSpec::id`].
+pub struct Row<J, R> {
+    /// [`Job::id`].
     pub id: String,
-    /// All the run's parameters.
-    pub params: RunSpec,
+    /// All the job's parameters.
+    pub params: J,
     /// Its results.
-    pub result: RunOutcome,
+    pub result: R,
 }
+
+/// One line of a sweep's `runs.jsonl`.
+pub type RunRow = Row<RunSpec, RunOutcome>;
 
 /// One line of `timings.jsonl`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -83,7 +111,8 @@ pub struct TimingRow {
 struct GridFile {
     fingerprint: String,
     runs: usize,
-    grid: Grid,
+    /// A sweep's [`Grid`], or a scan's parameters.
+    grid: serde_json::Value,
 }
 
 /// Why an output folder cannot be used. Nothing in it is changed then.
@@ -141,10 +170,16 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> StoreError + '_ {
     }
 }
 
+/// The complete rows of a `runs.jsonl`, the byte length of the complete
+/// part and of a partial last line.
+pub type ReadRows<J, R> = (Vec<Row<J, R>>, u64, u64);
+
 /// Reads the complete rows of a `runs.jsonl`. Returns the rows and the byte
 /// length of the complete part (a partial last line, left by a kill, is not
 /// counted).
-pub fn read_rows(path: &Path) -> Result<(Vec<RunRow>, u64, u64), StoreError> {
+pub fn read_rows<J: DeserializeOwned, R: DeserializeOwned>(
+    path: &Path,
+) -> Result<ReadRows<J, R>, StoreError> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0, 0)),
@@ -156,7 +191,7 @@ pub fn read_rows(path: &Path) -> Result<(Vec<RunRow>, u64, u64), StoreError> {
         if line.is_empty() {
             continue;
         }
-        let row: RunRow = serde_json::from_slice(line).map_err(|e| StoreError::Corrupt {
+        let row: Row<J, R> = serde_json::from_slice(line).map_err(|e| StoreError::Corrupt {
             path: path.display().to_string(),
             line: i + 1,
             message: e.to_string(),
@@ -184,6 +219,11 @@ impl FolderLock {
             file: lock_folder(dir)?,
             dir: dir.to_path_buf(),
         })
+    }
+
+    /// The folder it holds.
+    pub fn dir(&self) -> &Path {
+        &self.dir
     }
 }
 
@@ -231,11 +271,11 @@ pub struct RunStore {
 }
 
 /// What [`RunStore::open`] found in the folder.
-pub struct Opened {
+pub struct Opened<J, R> {
     /// The store.
     pub store: RunStore,
     /// Rows already finished, by id.
-    pub done: BTreeMap<String, RunRow>,
+    pub done: BTreeMap<String, Row<J, R>>,
     /// Bytes of a partial last line that were cut off (0 if none).
     pub repaired_bytes: u64,
 }
@@ -243,14 +283,26 @@ pub struct Opened {
 impl RunStore {
     /// Opens the folder held by `lock` for `grid`. Refuses a folder of another
     /// grid: its `grid.json` differs, or its rows name runs this grid lacks.
-    pub fn open(lock: FolderLock, grid: &Grid) -> Result<Opened, StoreError> {
+    pub fn open(lock: FolderLock, grid: &Grid) -> Result<Opened<RunSpec, RunOutcome>, StoreError> {
+        let ids: BTreeSet<String> = grid.runs().iter().map(RunSpec::id).collect();
+        let json = serde_json::to_value(grid).expect("a grid serializes");
+        Self::open_batch(lock, &ids, json)
+    }
+
+    /// Opens the folder held by `lock` for a batch of jobs with these `ids`,
+    /// described by `description` (kept in `grid.json`). Refuses a folder of
+    /// another batch, as [`RunStore::open`] does.
+    pub fn open_batch<J: Job, R: DeserializeOwned>(
+        lock: FolderLock,
+        ids: &BTreeSet<String>,
+        description: serde_json::Value,
+    ) -> Result<Opened<J, R>, StoreError> {
         let FolderLock { file: lock, dir } = lock;
         let dir = dir.as_path();
-        let fingerprint = grid.fingerprint();
-        let ids: BTreeSet<String> = grid.runs().iter().map(RunSpec::id).collect();
+        let fingerprint = fingerprint_of(ids);
         let grid_path = dir.join("grid.json");
         let runs_path = dir.join("runs.jsonl");
-        let (rows, complete, partial) = read_rows(&runs_path)?;
+        let (rows, complete, partial) = read_rows::<J, R>(&runs_path)?;
         match std::fs::read_to_string(&grid_path) {
             Ok(text) => {
                 let old: GridFile =
@@ -289,7 +341,7 @@ impl RunStore {
             let text = serde_json::to_string_pretty(&GridFile {
                 fingerprint,
                 runs: ids.len(),
-                grid: grid.clone(),
+                grid: description,
             })
             .expect("a grid serializes");
             std::fs::write(&grid_path, text + "\n").map_err(io_err(&grid_path))?;
@@ -326,8 +378,12 @@ impl RunStore {
         })
     }
 
-    /// Appends a finished run: one write of the whole line, then flush.
-    pub fn append(&self, row: &RunRow, wall_time_s: f64) -> Result<(), StoreError> {
+    /// Appends a finished job: one write of the whole line, then flush.
+    pub fn append<J: Serialize, R: Serialize>(
+        &self,
+        row: &Row<J, R>,
+        wall_time_s: f64,
+    ) -> Result<(), StoreError> {
         let line = serde_json::to_string(row).expect("a row serializes") + "\n";
         let path = self.dir.join("runs.jsonl");
         {
