@@ -12,7 +12,9 @@ use anyhow::Result;
 use clap::Args;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use psps_sim::rice::calibrate::{self, GrainRow, Repose, ReposeOptions, Target};
+use psps_sim::rice::calibrate::{
+    self, GrainRow, Repose, ReposeOptions, SpoonOptions, SpoonTest, Target,
+};
 use psps_sim::rice::{RiceScene, SceneConfig};
 use serde::Serialize;
 
@@ -46,6 +48,9 @@ pub struct CalibrateArgs {
     /// Skip the bulk-density test.
     #[arg(long)]
     pub no_bulk: bool,
+    /// Skip the spoon test.
+    #[arg(long)]
+    pub no_spoon: bool,
 }
 
 #[derive(Serialize)]
@@ -66,6 +71,9 @@ struct Report<'a> {
     bulk_inside: Option<bool>,
     /// The cup did not overflow: the fill fraction is a lower bound.
     bulk_is_lower_bound: Option<bool>,
+    spoon: Option<&'a SpoonTest>,
+    /// No measured target is known for the spoon test (none in the sources we have).
+    spoon_target: Option<Target>,
 }
 
 /// Runs `psps calibrate`.
@@ -219,6 +227,42 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
         );
         Some(b)
     };
+    let spoon = if args.no_spoon {
+        None
+    } else {
+        let sp = calibrate::spoon_test(
+            &scene,
+            &food,
+            &SpoonOptions {
+                seed: args.seed,
+                ..SpoonOptions::default()
+            },
+        );
+        std::fs::create_dir_all(out.join("spoon"))
+            .map_err(|e| internal(format!("creating {}", out.display()), e))?;
+        write_grains(&out.join("spoon").join("grains.csv"), &sp.grains)?;
+        let angle = |a: Option<f64>| {
+            a.map_or("never (up to 90 deg)".to_string(), |a| {
+                format!("{a:.1} deg")
+            })
+        };
+        println!(
+            "  spoon test: a level spoon heaped with {} grains ({} poured) and held still {:.1} s keeps {:.2} g ({:.2} g below the rim, {:.2} g heaped above it); tilted tip down at {} deg/s the heap slides at {} (a tenth gone), half is gone at {}; {:.1} s simulated in {:.1} s",
+            sp.held,
+            sp.poured,
+            sp.hold_s,
+            sp.held_g,
+            sp.level_g,
+            sp.held_g - sp.level_g,
+            sp.tilt_rate_deg_s,
+            angle(sp.slide_angle_deg),
+            angle(sp.half_gone_angle_deg),
+            sp.sim_time_s,
+            sp.wall_time_s
+        );
+        println!("    target: none known (no measured heaped-spoon mass or sliding angle in the sources we have)");
+        Some(sp)
+    };
     let report = Report {
         food: &args.food,
         scene: loc.path.display().to_string(),
@@ -235,6 +279,8 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
         bulk_inside: bulk.as_ref().map(|b| bulk_target.contains(b.fill_fraction)),
         bulk_target,
         bulk_is_lower_bound: bulk.as_ref().map(|b| b.in_cup == b.poured),
+        spoon: spoon.as_ref(),
+        spoon_target: None,
     };
     let path = out.join("calibrate.json");
     let text = serde_json::to_string_pretty(&report)

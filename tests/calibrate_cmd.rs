@@ -35,9 +35,10 @@ fn read_grains(path: &Path) -> Vec<[f64; 4]> {
 
 /// Every number in a JSON value is finite (serde_json writes NaN as null:
 /// a null is reported too, with its path, but at the keys that are optional
-/// by design: the preset's rolling friction, none in the shipped rice).
+/// by design: the preset's rolling friction, none in the shipped rice, and
+/// the spoon test's target, none known).
 fn assert_finite(v: &serde_json::Value, at: &str) {
-    const OPTIONAL: [&str; 1] = [".rolling_friction"];
+    const OPTIONAL: [&str; 2] = [".rolling_friction", ".spoon_target"];
     match v {
         serde_json::Value::Number(n) => assert!(n.as_f64().unwrap().is_finite(), "{at}"),
         serde_json::Value::Array(a) => a
@@ -108,6 +109,30 @@ fn calibrate_writes_its_report_and_grains() {
     assert!(fill > 0.3 && fill < 1.0, "fill {fill}");
     let dens = bulk["bulk_density"].as_f64().unwrap();
     assert!((dens - fill * 1150.0).abs() < 1e-6, "{dens}");
+    let sp = &j["spoon"];
+    assert!(o.stdout.contains("spoon test"), "{}", o.stdout);
+    let spoonful = read_grains(&out.join("spoon/grains.csv"));
+    assert_eq!(spoonful.len() as u64, sp["held"].as_u64().unwrap());
+    let (held, level) = (
+        sp["held_g"].as_f64().unwrap(),
+        sp["level_g"].as_f64().unwrap(),
+    );
+    assert!(level > 0.0 && level < held, "level {level} g of {held} g");
+    let g_each = held / spoonful.len() as f64;
+    let curve = sp["tilt_curve"].as_array().unwrap();
+    assert_eq!(curve[0][1].as_f64().unwrap(), held);
+    let (slide, half) = (
+        sp["slide_angle_deg"].as_f64().unwrap(),
+        sp["half_gone_angle_deg"].as_f64().unwrap(),
+    );
+    assert!(
+        0.0 < slide && slide <= half && half <= 90.0,
+        "{slide} {half}"
+    );
+    let last = curve.last().unwrap();
+    assert_eq!(last[0].as_f64().unwrap(), half);
+    assert!(last[1].as_f64().unwrap() <= 0.5 * held + 1e-9);
+    assert!((g_each - 0.4389).abs() < 1e-3, "{g_each} g per grain");
 }
 
 #[test]

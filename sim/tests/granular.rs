@@ -184,3 +184,41 @@ fn rice_angle_of_repose_stays_in_its_cited_band() {
 
 /// The rolling coefficient the test holds the rice preset to.
 const RICE_MU: f64 = 0.3;
+
+/// The spoon test on the shipped rice preset: a level spoon heaped by a
+/// pour keeps more than it holds struck level, keeps it while held still,
+/// and the heap slides off at a tilt between 0 and 90 deg, before half has
+/// gone; same seed, same bits.
+#[test]
+fn spoon_test_heaps_holds_and_slides() {
+    use psps_sim::rice::calibrate::{spoon_test, SpoonOptions};
+    let scene = rolling_rice(None);
+    let food = scene.config().food().clone();
+    let opts = SpoonOptions::default();
+    let t = spoon_test(&scene, &food, &opts);
+    eprintln!(
+        "held {:.2} g ({:.2} level) of {} poured, slide {:?} deg, half {:?} deg, {:.2} s wall",
+        t.held_g, t.level_g, t.poured, t.slide_angle_deg, t.half_gone_angle_deg, t.wall_time_s
+    );
+    assert!(t.settled, "the heaped spoon comes to rest while held");
+    assert!(t.held < t.poured, "the excess fell off");
+    assert!(
+        t.level_g > 0.0 && t.held_g > 1.2 * t.level_g,
+        "a heap: {t:?}"
+    );
+    let (slide, half) = (t.slide_angle_deg.unwrap(), t.half_gone_angle_deg.unwrap());
+    assert!(
+        slide > 1.0 && slide <= half && half < 90.0,
+        "{slide} {half}"
+    );
+    // the mass on the bowl before the tilt is the mass held
+    assert_eq!(t.tilt_curve[0], (0.0, t.held_g));
+    let again = spoon_test(&scene, &food, &opts);
+    assert_eq!(
+        (again.held, again.slide_angle_deg, again.tilt_curve.clone()),
+        (t.held, t.slide_angle_deg, t.tilt_curve.clone()),
+        "same seed, same bits"
+    );
+    let bits = |g: &[[f64; 4]]| -> Vec<u64> { g.iter().flatten().map(|x| x.to_bits()).collect() };
+    assert_eq!(bits(&again.grains), bits(&t.grains));
+}

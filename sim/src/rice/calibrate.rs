@@ -147,7 +147,7 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
     let cfg = scene.config();
     let mut w = scene.new_world();
     let r = food.radius;
-    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let grain_v = grain_volume(r);
     let cone_r = (3.0 * opts.grains as f64 * grain_v
         / (0.6 * std::f64::consts::PI * 35f64.to_radians().tan()))
     .cbrt();
@@ -202,45 +202,28 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
     let mut steps = 0usize;
     let mut since_last = 0usize;
     let mut settled = false;
-    let reach2 = (2.05 * r).powi(2) as f32;
+    let mut funnel = |rng: &mut ChaCha8Rng| {
+        let (a, s) = (
+            rng.random_range(0.0..std::f64::consts::TAU),
+            rng.random_range(0.0..=1.0f64).sqrt() * outlet,
+        );
+        (s * a.cos(), s * a.sin())
+    };
     while since_last < cap {
         if poured < opts.grains {
-            // the top of the resting heap near the axis, and the falling grains
-            let mut top = 2.0 * r;
-            let mut falling = Vec::new();
-            for i in 0..grains.len() {
-                if grains.lost[i] {
-                    continue;
-                }
-                let p = grains.position(&w, i);
-                if grains.speed(&w, i) < 0.05 {
-                    top = top.max(p.z as f64 + r);
-                } else {
-                    falling.push(p);
-                }
-            }
-            let mut dropped = 0;
-            for _ in 0..6 {
-                if dropped == 2 || poured == opts.grains {
-                    break;
-                }
-                let (a, s) = (
-                    rng.random_range(0.0..std::f64::consts::TAU),
-                    rng.random_range(0.0..=1.0f64).sqrt() * outlet,
-                );
-                let p = Vector::new(
-                    (s * a.cos()) as f32,
-                    (s * a.sin()) as f32,
-                    (top + 4.0 * r) as f32,
-                );
-                if falling.iter().any(|q| (*q - p).length_squared() < reach2) {
-                    continue;
-                }
-                grains.insert(&mut w, p, collider.clone(), &act);
-                falling.push(p);
-                poured += 1;
-                dropped += 1;
-            }
+            let pour = SlowPour {
+                radius: r,
+                collider: &collider,
+                act: &act,
+                floor_z: 2.0 * r,
+            };
+            poured += pour.drop(
+                &mut w,
+                &mut grains,
+                &mut rng,
+                &mut funnel,
+                opts.grains - poured,
+            );
         } else {
             since_last += 1;
         }
@@ -276,6 +259,66 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
         settled,
         grains: rows,
     }
+}
+
+/// A slow pour from above: each step up to two new grains at horizontal
+/// positions drawn by a sampler (six tries), four radii above the top of
+/// the grains at rest (slower than 5 cm/s; `floor_z` when none rests),
+/// never within reach of a falling grain.
+struct SlowPour<'a> {
+    radius: f64,
+    collider: &'a ColliderBuilder,
+    act: &'a RigidBodyActivation,
+    floor_z: f64,
+}
+
+impl SlowPour<'_> {
+    /// Drops up to `left` grains (two at most); returns how many.
+    fn drop(
+        &self,
+        w: &mut PhysicsWorld,
+        grains: &mut Grains,
+        rng: &mut ChaCha8Rng,
+        spot: &mut dyn FnMut(&mut ChaCha8Rng) -> (f64, f64),
+        left: usize,
+    ) -> usize {
+        let r = self.radius;
+        let reach2 = (2.05 * r).powi(2) as f32;
+        // the top of the resting grains, and the falling ones
+        let mut top = self.floor_z;
+        let mut falling = Vec::new();
+        for i in 0..grains.len() {
+            if grains.lost[i] {
+                continue;
+            }
+            let p = grains.position(w, i);
+            if grains.speed(w, i) < 0.05 {
+                top = top.max(p.z as f64 + r);
+            } else {
+                falling.push(p);
+            }
+        }
+        let mut dropped = 0;
+        for _ in 0..6 {
+            if dropped == 2 || dropped == left {
+                break;
+            }
+            let (x, y) = spot(rng);
+            let p = Vector::new(x as f32, y as f32, (top + 4.0 * r) as f32);
+            if falling.iter().any(|q| (*q - p).length_squared() < reach2) {
+                continue;
+            }
+            grains.insert(w, p, self.collider.clone(), self.act);
+            falling.push(p);
+            dropped += 1;
+        }
+        dropped
+    }
+}
+
+/// Volume of a grain of radius `r` (m^3).
+fn grain_volume(r: f64) -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
 }
 
 fn grain_collider(food: &FoodConfig) -> ColliderBuilder {
@@ -373,7 +416,7 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
     let mut cfg = scene.config().clone();
     let src = &scene.geometry().source;
     let r = cfg.food().radius;
-    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let grain_v = grain_volume(r);
     let cup_v = src.inner_area() * (src.rim_z - src.floor_top_z);
     cfg.particles.count = (0.72 * cup_v / grain_v).floor() as usize;
     cfg.particles.packing = 0.74;
@@ -397,4 +440,233 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
         settled: settled.report.settled,
         grains: kept,
     })
+}
+
+/// The spoon test: a level spoon heaped by a slow pour and held still, then
+/// tilted tip down until the heap slides off.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpoonTest {
+    /// Grains poured over the bowl (about twice what it holds struck level).
+    pub poured: usize,
+    /// Grains on the bowl after the hold (centre over its inner footprint,
+    /// grown by a radius, and above its floor; the rest fell off).
+    pub held: usize,
+    /// Their mass (g).
+    pub held_g: f64,
+    /// Of that, the grains with their centre below the rim (g): the struck-level part.
+    pub level_g: f64,
+    /// How long the heaped spoon was held still after the last grain (s).
+    pub hold_s: f64,
+    /// Whether every grain was asleep at the end of the hold.
+    pub settled: bool,
+    /// Tilt rate, tip down about the spoon's cross axis through the bowl's centre (deg/s).
+    pub tilt_rate_deg_s: f64,
+    /// The tilt (deg) at which the heap slides: a tenth of the held mass
+    /// has left the bowl; `None` if it never did up to 90 deg.
+    pub slide_angle_deg: Option<f64>,
+    /// The tilt (deg) at which half the held mass has left the bowl.
+    pub half_gone_angle_deg: Option<f64>,
+    /// (tilt in deg, mass on the bowl in g) at every whole degree.
+    pub tilt_curve: Vec<(f64, f64)>,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall time (s).
+    pub wall_time_s: f64,
+    /// The grains on the bowl at the end of the hold (x, y, z, radius; m,
+    /// world frame, the bowl's centre at the origin's height `bowl_z`).
+    #[serde(skip)]
+    pub grains: Vec<GrainRow>,
+}
+
+/// Spoon-test parameters.
+#[derive(Debug, Clone, Copy)]
+pub struct SpoonOptions {
+    /// Seed of the drop positions.
+    pub seed: u64,
+    /// Least hold after the last grain (s); the hold goes on (up to 4 s)
+    /// until every grain sleeps.
+    pub hold_s: f64,
+    /// Tilt rate (deg/s).
+    pub tilt_rate_deg_s: f64,
+}
+
+impl Default for SpoonOptions {
+    fn default() -> Self {
+        SpoonOptions {
+            seed: 0,
+            hold_s: 1.0,
+            tilt_rate_deg_s: 10.0,
+        }
+    }
+}
+
+/// Heaps the scene's spoon (its bowl level, alone in the world) by a slow
+/// pour over the bowl's inner footprint, holds it still, counts the mass
+/// kept, then tilts it tip down (toward the low tip wall, the way a spoon
+/// is tipped to pour) and records the mass on the bowl against the tilt.
+/// Grains that fall off leave the world. Same seed, same bits.
+pub fn spoon_test(scene: &RiceScene, food: &FoodConfig, opts: &SpoonOptions) -> SpoonTest {
+    let start = Instant::now();
+    let cfg = scene.config();
+    let spoon = &scene.geometry().spoon;
+    let mut w = scene.new_world();
+    let r = food.radius;
+    let bc = nalgebra_vec(spoon.bowl_center);
+    let bowl = rapier3d::na::Vector3::new(0.0, 0.0, 0.1);
+    // the mount pose with the bowl's centre at `bowl`, tilted tip down by `deg`
+    let mount = |deg: f64| {
+        let rot = rapier3d::na::UnitQuaternion::from_axis_angle(
+            &rapier3d::na::Vector3::y_axis(),
+            deg.to_radians(),
+        );
+        Isometry3::from_parts((bowl - rot * bc).into(), rot)
+    };
+    let body = w
+        .bodies
+        .insert(RigidBodyBuilder::kinematic_position_based().pose(convert::pose(&mount(0.0))));
+    for p in &spoon.pieces {
+        let c = piece_collider(p, &Isometry3::identity())
+            .friction(food.friction as f32)
+            .restitution(0.0)
+            .user_data(TAG_STATIC);
+        w.colliders.insert_with_parent(c, body, &mut w.bodies);
+    }
+    let [lo, hi] = [spoon.inner_min, spoon.inner_max];
+    let rim_local = spoon.bowl_center[2] + cfg.spoon.bowl_depth / 2.0;
+    let grain_v = grain_volume(r);
+    let inner_v = (hi[0] - lo[0]) * (hi[1] - lo[1]) * cfg.spoon.bowl_depth;
+    let to_pour = ((2.0 * inner_v / grain_v).ceil() as usize).max(10);
+    let act = Grains::activation(&cfg.physics);
+    let mut grains = Grains::new(r, food);
+    let collider = grain_collider(food);
+    let law = RollingLaw::of(food);
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let dt = w.integration_parameters.dt as f64;
+    let (half_l, half_w) = ((hi[0] - lo[0]) / 2.0 - r, (hi[1] - lo[1]) / 2.0 - r);
+    let mut over_bowl = |rng: &mut ChaCha8Rng| {
+        (
+            rng.random_range(-half_l..=half_l),
+            rng.random_range(-half_w..=half_w),
+        )
+    };
+    let pour = SlowPour {
+        radius: r,
+        collider: &collider,
+        act: &act,
+        floor_z: bowl.z - cfg.spoon.bowl_depth / 2.0,
+    };
+    // the grains on the bowl, in the spoon's frame at tilt `deg`
+    let on_bowl = |w: &PhysicsWorld, grains: &Grains, deg: f64| -> Vec<usize> {
+        let inv = mount(deg).inverse();
+        (0..grains.len())
+            .filter(|&i| {
+                if grains.lost[i] {
+                    return false;
+                }
+                let q = inv * Point3::from(nalgebra_vec(convert::to_arr(grains.position(w, i))));
+                q.x >= lo[0] - r
+                    && q.x <= hi[0] + r
+                    && q.y >= lo[1] - r
+                    && q.y <= hi[1] + r
+                    && q.z >= lo[2]
+            })
+            .collect()
+    };
+    let drop_lost = |w: &mut PhysicsWorld, grains: &mut Grains| {
+        for i in 0..grains.len() {
+            if !grains.lost[i] && (grains.position(w, i).z as f64) < bowl.z - 0.05 {
+                grains.remove_lost(w, i);
+            }
+        }
+    };
+    let mut poured = 0usize;
+    let mut steps = 0usize;
+    while poured < to_pour {
+        poured += pour.drop(
+            &mut w,
+            &mut grains,
+            &mut rng,
+            &mut over_bowl,
+            to_pour - poured,
+        );
+        rolling::step(&mut w, law.as_ref());
+        drop_lost(&mut w, &mut grains);
+        steps += 1;
+    }
+    // hold still
+    let (least, most) = (
+        (opts.hold_s / dt).ceil() as usize,
+        (4.0f64.max(opts.hold_s) / dt).ceil() as usize,
+    );
+    let mut held_steps = 0usize;
+    let mut settled = false;
+    while held_steps < most {
+        rolling::step(&mut w, law.as_ref());
+        drop_lost(&mut w, &mut grains);
+        steps += 1;
+        held_steps += 1;
+        if held_steps >= least && grains.awake_count(&w) == 0 {
+            settled = true;
+            break;
+        }
+    }
+    let held_ix = on_bowl(&w, &grains, 0.0);
+    let g_each = super::config::grain_mass_g(food);
+    let rows: Vec<GrainRow> = held_ix
+        .iter()
+        .map(|&i| {
+            let p = convert::to_arr(grains.position(&w, i));
+            [p[0], p[1], p[2], r]
+        })
+        .collect();
+    let level = held_ix
+        .iter()
+        .filter(|&&i| {
+            let q = mount(0.0).inverse()
+                * Point3::from(nalgebra_vec(convert::to_arr(grains.position(&w, i))));
+            q.z <= rim_local
+        })
+        .count();
+    let held = held_ix.len();
+    // tilt, tip down
+    let per_step = opts.tilt_rate_deg_s * dt;
+    let mut deg = 0.0f64;
+    let mut curve = vec![(0.0, held as f64 * g_each)];
+    let (mut slide, mut half) = (None, None);
+    while deg < 90.0 && half.is_none() {
+        deg = (deg + per_step).min(90.0);
+        w.bodies[body].set_next_kinematic_position(convert::pose(&mount(deg)));
+        rolling::step(&mut w, law.as_ref());
+        drop_lost(&mut w, &mut grains);
+        steps += 1;
+        let n = on_bowl(&w, &grains, deg).len();
+        if slide.is_none() && (n as f64) <= 0.9 * held as f64 {
+            slide = Some(deg);
+        }
+        if (n as f64) <= 0.5 * held as f64 {
+            half = Some(deg);
+        }
+        if deg.floor() > curve.last().map_or(0.0, |c| c.0) || half.is_some() {
+            curve.push((deg, n as f64 * g_each));
+        }
+    }
+    SpoonTest {
+        poured,
+        held,
+        held_g: held as f64 * g_each,
+        level_g: level as f64 * g_each,
+        hold_s: held_steps as f64 * dt,
+        settled,
+        tilt_rate_deg_s: opts.tilt_rate_deg_s,
+        slide_angle_deg: slide,
+        half_gone_angle_deg: half,
+        tilt_curve: curve,
+        sim_time_s: steps as f64 * dt,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        grains: rows,
+    }
+}
+
+fn nalgebra_vec(a: [f64; 3]) -> rapier3d::na::Vector3<f64> {
+    rapier3d::na::Vector3::new(a[0], a[1], a[2])
 }
