@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod banded;
+mod config;
 pub mod cost;
 pub mod distance;
 pub mod feedback;

@@ -31,12 +31,7 @@ use crate::rice::regions::Region;
 use crate::rice::rollout::{KinPart, RolloutFrame, RolloutObserver, RolloutStart};
 
 mod blueprint;
-pub use blueprint::{send_blueprint, Framing};
-
-/// The timeline on which the attempts lie end to end, in the order they
-/// were rolled out (a duration, s); the search's records (`search/...`,
-/// logged by the `psps` binary) get the time at which their attempt ended.
-pub const SEARCH_TIME: &str = "search_time";
+pub use blueprint::{send_blueprint, Framing, SEARCH_TIME};
 
 /// How long an attempt's last frame stays on show on [`SEARCH_TIME`]
 /// before it is cleared and the next attempt starts (s).

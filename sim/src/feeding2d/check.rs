@@ -8,7 +8,7 @@ use parry2d::query::PointQuery;
 use parry2d::shape::Polyline;
 
 use super::geometry::{self, lerp, P2};
-use super::World2d;
+use super::{ChannelsError, World2d};
 
 /// Something the path must not touch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -70,6 +70,12 @@ pub struct PathReport {
 }
 
 impl World2d {
+    /// Judges a trajectory with channels `x`, `y` (px).
+    pub fn check_trajectory(&self, traj: &psps::Trajectory) -> Result<PathReport, ChannelsError> {
+        let pts = Self::xy(traj)?;
+        Ok(self.check(traj.times(), &pts))
+    }
+
     /// Describes an obstacle for reasons ("the right bowl's left wall").
     pub fn obstacle_name(&self, o: Obstacle) -> String {
         match o {

@@ -11,9 +11,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
 
 use super::geometry::P2;
-use super::{Scene2d, World2d};
+use super::World2d;
 
-/// How many draws [`generate_demo`] makes before it gives up looking for a
+/// How many draws [`DemoGenerator::generate`] makes before it gives up looking for a
 /// successful one (and returns the last draw).
 pub const MAX_DRAWS: u64 = 64;
 
@@ -29,7 +29,7 @@ pub(super) struct RawGenerator {
     tremor_px: f64,
 }
 
-/// A validated demonstration generator (see [`generate_demo`]).
+/// A validated demonstration generator (see [`DemoGenerator::generate`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoGenerator {
     seed: u64,
@@ -131,30 +131,31 @@ struct Sub {
     d: P2,
 }
 
-/// A mouse-like demonstration for `scene`, drawn from `seed`: the scene's
-/// `demo_generator.points` waypoints at `sample_period_s` spacing starting
-/// at t = 0 s, channels `x`, `y` in whole px. Same seed, same bits.
-///
-/// Draws are repeated (ChaCha8 stream 0, 1, ... of `seed`) until one
-/// succeeds by [`World2d::check`], at most [`MAX_DRAWS`] times; with the
-/// bundled scene the first draw nearly always succeeds. The bundled
-/// demonstration is `generate_demo(scene, scene.generator.seed())`.
-pub fn generate_demo(scene: &Scene2d, seed: u64) -> Trajectory {
-    let mut last = None;
-    for stream in 0..MAX_DRAWS {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(stream);
-        let traj = draw(&scene.generator, &scene.world, &mut rng);
-        let report = scene
-            .world
-            .check_trajectory(&traj)
-            .expect("the generator writes channels x, y");
-        if report.success {
-            return traj;
+impl DemoGenerator {
+    /// A mouse-like demonstration in `world`, drawn from `seed`: the
+    /// generator's `demo_generator.points` waypoints at `sample_period_s`
+    /// spacing starting at t = 0 s, channels `x`, `y` in whole px. Same seed,
+    /// same bits.
+    ///
+    /// Draws are repeated (ChaCha8 stream 0, 1, ... of `seed`) until one
+    /// succeeds by [`World2d::check`], at most [`MAX_DRAWS`] times; with the
+    /// bundled scene the first draw nearly always succeeds.
+    pub fn generate(&self, world: &World2d, seed: u64) -> Trajectory {
+        let mut last = None;
+        for stream in 0..MAX_DRAWS {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(stream);
+            let traj = draw(self, world, &mut rng);
+            let report = world
+                .check_trajectory(&traj)
+                .expect("the generator writes channels x, y");
+            if report.success {
+                return traj;
+            }
+            last = Some(traj);
         }
-        last = Some(traj);
+        last.expect("MAX_DRAWS > 0")
     }
-    last.expect("MAX_DRAWS > 0")
 }
 
 fn draw(g: &DemoGenerator, world: &World2d, rng: &mut ChaCha8Rng) -> Trajectory {

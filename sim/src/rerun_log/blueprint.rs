@@ -35,8 +35,13 @@ use rerun::external::re_sdk_types::blueprint::archetypes::{
 use rerun::external::re_sdk_types::blueprint::components::{AutoLayout, AutoViews};
 use rerun::{RecordingStream, RecordingStreamBuilder, RecordingStreamError};
 
-use super::SEARCH_TIME;
 use crate::rice::geometry::{Bowl, SceneGeometry};
+
+/// The timeline on which the attempts lie end to end, in the order they
+/// were rolled out (a duration, s); the search's records (`search/...`,
+/// logged by the `psps` binary) get the time at which their attempt ended.
+/// (Here, below the logger, because the blueprint's views follow it.)
+pub const SEARCH_TIME: &str = "search_time";
 
 /// Half-width of the masses plot's window around the time cursor (s).
 pub const MASS_WINDOW_S: f64 = 20.0;

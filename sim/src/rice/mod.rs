@@ -12,6 +12,7 @@
 
 pub mod calibrate;
 pub mod config;
+pub(crate) mod drive;
 pub mod geometry;
 pub(crate) mod particles;
 pub mod record;

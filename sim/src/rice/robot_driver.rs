@@ -9,9 +9,9 @@ use std::path::Path;
 
 use rapier3d::na::Isometry3;
 
+use super::drive::{Driver, KinPart, RolloutError};
 use super::geometry::{Piece, SpoonGeom};
 use super::record::JointLimitFlag;
-use super::rollout::{Driver, KinPart, RolloutError};
 use crate::robot::{stand_posture, RobotModel, SPOON_MOUNT};
 
 /// The robot model as the rollout uses it.

@@ -653,17 +653,6 @@ impl RobotModel {
         })
     }
 
-    /// Loads a URDF file (see [`urdf`]).
-    pub fn from_urdf_file(path: impl AsRef<std::path::Path>) -> Result<Self, RobotError> {
-        urdf::from_file(path.as_ref())
-    }
-
-    /// Parses URDF text; `source_name` labels errors. Relative mesh paths are
-    /// kept as written.
-    pub fn from_urdf_str(text: &str, source_name: &str) -> Result<Self, RobotError> {
-        urdf::from_str(text, source_name, None)
-    }
-
     /// The robot's name (the URDF `<robot name>`).
     pub fn name(&self) -> &str {
         &self.name

@@ -10,6 +10,19 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::{Inertial, Joint, JointKind, Link, Mimic, RobotError, RobotModel, Shape, ShapeKind};
 
+impl RobotModel {
+    /// Loads a URDF file (see [`super::urdf`]).
+    pub fn from_urdf_file(path: impl AsRef<std::path::Path>) -> Result<Self, RobotError> {
+        from_file(path.as_ref())
+    }
+
+    /// Parses URDF text; `source_name` labels errors. Relative mesh paths are
+    /// kept as written.
+    pub fn from_urdf_str(text: &str, source_name: &str) -> Result<Self, RobotError> {
+        from_str(text, source_name, None)
+    }
+}
+
 /// Loads `path`. Relative mesh file names are resolved against its folder.
 pub fn from_file(path: &Path) -> Result<RobotModel, RobotError> {
     let text = std::fs::read_to_string(path).map_err(|error| RobotError::Io {
