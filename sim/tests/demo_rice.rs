@@ -113,11 +113,109 @@ fn marks_of_kinesthetic_teaching() {
         println!("{}: longest flat stretch {best} intervals", LEFT_ARM[j]);
         assert!(best >= 4, "{}: longest flat stretch {best}", LEFT_ARM[j]);
     }
+}
+
+/// The FD roughness (rad²/s⁴) of a `t,<joints>` CSV text, from its numbers
+/// alone: waypoints evenly spaced by `h` (s), so each channel's second
+/// difference is `(y[i+1] - 2 y[i] + y[i-1]) / h²`; the squares summed over
+/// channels and interior waypoints.
+fn roughness_of_csv(text: &str, h: f64) -> f64 {
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let mut sum = 0.0;
+    for j in 1..rows[0].len() {
+        for i in 1..rows.len() - 1 {
+            let d2 = (rows[i + 1][j] - 2.0 * rows[i][j] + rows[i - 1][j]) / (h * h);
+            sum += d2 * d2;
+        }
+    }
+    sum
+}
+
+fn with_tremor(p: &DemoParams, tremor: f64) -> Trajectory {
+    let p = DemoParams {
+        tremor,
+        ..p.clone()
+    };
+    generate_demo(&pepper(), &p, DEFAULT_SEED).unwrap()
+}
+
+/// The demo made from the scene file's parameters has the roughness of the
+/// committed demo, recomputed from the CSV's numbers by the uniform-step
+/// formula (not psps's divided differences). And the roughness decomposes as
+/// the generator defines the demo: the taught motion plus a tremor `env *
+/// sum a_k sin(..)` whose amplitudes scale with `tremor` (same draws for any
+/// value), so the tremor's part of every waypoint is linear in `tremor`, at
+/// most `tremor` in size, and the roughness is the quadratic in it that the
+/// second differences' linearity gives.
+#[test]
+fn roughness_is_the_committed_demos_and_the_tremor_adds_as_defined() {
+    let p = DemoParams::from_scene_file(&root().join("scenes/rice-serving.toml")).unwrap();
+    let d = generate_demo(&pepper(), &p, DEFAULT_SEED).unwrap();
     let r = FdRoughness.cost(&d);
-    println!("FD roughness of the demo: {r:.3} (paper's demo 9.78)");
-    // The paper's demo: 9.78. Ours is rougher (the dump turns the wrist by
-    // 1.8 rad and back within 14 s); the order is checked, not the value.
-    assert!(r > 1.0 && r < 1000.0, "{r}");
+    println!("FD roughness of the demo: {r:.6} (paper's demo 9.78)");
+    let committed = std::fs::read_to_string(root().join("assets/demos/rice-serving.csv")).unwrap();
+    let h = p.duration / (p.waypoints - 1) as f64;
+    let independent = roughness_of_csv(&committed, h);
+    assert!(
+        ((r - independent) / independent).abs() < 1e-9,
+        "roughness {r} of the generated demo, {independent} of the committed CSV"
+    );
+
+    let tau = p.tremor;
+    assert!(tau > 0.0);
+    let (d0, d2) = (with_tremor(&p, 0.0), with_tremor(&p, 2.0 * tau));
+    let mut largest = 0.0f64;
+    for j in 0..d.dim() {
+        for i in 0..d.len() {
+            let (q0, q1, q2) = (d0.channel(j)[i], d.channel(j)[i], d2.channel(j)[i]);
+            // linear in the amplitude
+            assert!(
+                ((q2 - q0) - 2.0 * (q1 - q0)).abs() < 1e-12,
+                "{} at waypoint {i}: tremor parts {} and {}",
+                d.names()[j],
+                q1 - q0,
+                q2 - q0
+            );
+            // three sinusoids whose amplitudes add up to at most `tremor`,
+            // under an envelope of at most 1
+            assert!((q1 - q0).abs() <= tau + 1e-12, "{}", q1 - q0);
+            largest = largest.max((q1 - q0).abs());
+        }
+    }
+    // each amplitude is at least 0.3 tremor / 3, and the moving joints carry it
+    assert!(largest > 0.1 * tau, "largest tremor part {largest} rad");
+    // FD roughness is quadratic in the tremor: R(2t) - 2 R(t) + R(0) is twice
+    // the roughness of the tremor part alone
+    let tremor_only = Trajectory::from_columns(
+        d.times().to_vec(),
+        d.names().to_vec(),
+        (0..d.dim())
+            .map(|j| {
+                (0..d.len())
+                    .map(|i| d.channel(j)[i] - d0.channel(j)[i])
+                    .collect()
+            })
+            .collect(),
+        "tremor",
+    )
+    .unwrap();
+    let (r0, r2, rt) = (
+        FdRoughness.cost(&d0),
+        FdRoughness.cost(&d2),
+        FdRoughness.cost(&tremor_only),
+    );
+    println!("FD roughness without tremor {r0:.6}, tremor alone {rt:.6}, doubled tremor {r2:.6}");
+    assert!(rt > 0.0 && r0 > 0.0);
+    let second = r2 - 2.0 * r + r0;
+    assert!(
+        (second - 2.0 * rt).abs() < 1e-9 * r,
+        "R(2t) - 2 R(t) + R(0) = {second}, 2 R(tremor) = {}",
+        2.0 * rt
+    );
 }
 
 #[test]
