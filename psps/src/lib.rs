@@ -15,7 +15,7 @@ pub mod trials;
 pub use cost::{cost_by_name, Cost, FdRoughness, Jerk, PathLength, SplineRoughness};
 pub use distance::{budget, distance, rms_deviation, weights, DistanceConfig};
 pub use feedback::Feedback;
-pub use schedule::{PaperSchedule, ProbabilisticBisection, Schedule};
+pub use schedule::{MajorityBisection, PaperSchedule, ProbabilisticBisection, Schedule};
 pub use search::{
     candidate, search, CandidateFactory, ConfigError, IterationRecord, SearchConfig, SearchError,
     SearchOutcome,

@@ -4,7 +4,7 @@
 //! px). Schedules assume that success is monotone in delta: a threshold
 //! `delta*` below which candidates succeed (the paper's "perfect distance
 //! function"). [`PaperSchedule`] is Algorithm 1; [`ProbabilisticBisection`]
-//! is for teachers that answer wrongly now and then.
+//! and [`MajorityBisection`] are for teachers that answer wrongly now and then.
 
 use crate::search::ConfigError;
 
@@ -31,6 +31,14 @@ pub trait Schedule {
     fn stop_reason(&self) -> Option<String> {
         None
     }
+    /// For a schedule that does not take every verdict at its word (e.g.
+    /// [`MajorityBisection`]): the delta it has decided succeeds, whose last
+    /// successful candidate the search learns (`Some(None)`: none decided
+    /// yet, the search keeps the demo). Default `None`: the search learns its
+    /// last success (Algorithm 1).
+    fn decided_success(&self) -> Option<Option<f64>> {
+        None
+    }
 }
 
 impl<S: Schedule + ?Sized> Schedule for Box<S> {
@@ -48,6 +56,9 @@ impl<S: Schedule + ?Sized> Schedule for Box<S> {
     }
     fn stop_reason(&self) -> Option<String> {
         (**self).stop_reason()
+    }
+    fn decided_success(&self) -> Option<Option<f64>> {
+        (**self).decided_success()
     }
 }
 
@@ -394,6 +405,108 @@ impl Schedule for ProbabilisticBisection {
 
     fn name(&self) -> String {
         format!("pb(delta_max={},p={})", self.delta_max, self.p)
+    }
+}
+
+/// Algorithm 1 with each delta asked again until one answer has a majority
+/// of `votes` (odd): the repeated-query strategy of noisy binary search
+/// (Feige, Raghavan, Peleg and Upfal 1994, "Computing with noisy
+/// information", SIAM J. Comput. 23(5): repeat each comparison and take the
+/// majority), for a teacher who answers wrongly now and then, independently
+/// per query (a person, [`crate::Teacher`] models such as `flip:p=P`).
+///
+/// Every delta is asked at least `votes / 2 + 1` times (2 of 3 by default):
+/// an answer is decided as soon as it has the majority, so a third query is
+/// asked only when the first two disagree, i.e. near the threshold, where
+/// disagreements happen. Only decided answers move the bracket, grow delta
+/// or split the bracket (as [`PaperSchedule`]), and the search learns the
+/// last decided success ([`Schedule::decided_success`]), never a minority
+/// answer. With wrong answers at rate `q`, a decision is wrong at rate
+/// `3q² - 2q³` for 3 votes (2.8% at q = 0.1), against `q` for Algorithm 1,
+/// for at most 3 (on average about 2 + 2q) queries per decision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MajorityBisection {
+    paper: PaperSchedule,
+    votes: usize,
+    successes: usize,
+    failures: usize,
+    decided: Option<f64>,
+}
+
+/// Default votes per delta of [`MajorityBisection`].
+pub const DEFAULT_MAJORITY_VOTES: usize = 3;
+
+impl MajorityBisection {
+    /// Algorithm 1's `delta0`, `growth`, `split` ([`PaperSchedule::new`]),
+    /// each delta decided by a majority of `votes` (odd, >= 1; 1 is
+    /// Algorithm 1). Errors name the parameter.
+    pub fn new(delta0: f64, growth: f64, split: f64, votes: usize) -> Result<Self, ConfigError> {
+        if votes % 2 == 0 {
+            return Err(ConfigError::new(
+                "votes",
+                format!("must be odd (a majority must exist), got {votes}"),
+            ));
+        }
+        Ok(Self {
+            paper: PaperSchedule::new(delta0, growth, split)?,
+            votes,
+            successes: 0,
+            failures: 0,
+            decided: None,
+        })
+    }
+
+    /// Votes per delta.
+    pub fn votes(&self) -> usize {
+        self.votes
+    }
+
+    /// The answers so far at the delta being asked: (successes, failures).
+    pub fn tally(&self) -> (usize, usize) {
+        (self.successes, self.failures)
+    }
+}
+
+impl Schedule for MajorityBisection {
+    fn next_delta(&mut self) -> Option<f64> {
+        self.paper.next_delta()
+    }
+
+    fn observe(&mut self, delta: f64, success: bool) {
+        if success {
+            self.successes += 1;
+        } else {
+            self.failures += 1;
+        }
+        let need = self.votes / 2 + 1;
+        if self.successes >= need || self.failures >= need {
+            let ok = self.successes >= need;
+            if ok {
+                self.decided = Some(delta);
+            }
+            self.paper.observe(delta, ok);
+            self.successes = 0;
+            self.failures = 0;
+        }
+    }
+
+    fn bracket(&self) -> (f64, Option<f64>) {
+        self.paper.bracket()
+    }
+
+    fn stop_reason(&self) -> Option<String> {
+        self.paper.stop_reason()
+    }
+
+    fn decided_success(&self) -> Option<Option<f64>> {
+        Some(self.decided)
+    }
+
+    fn name(&self) -> String {
+        format!(
+            "majority(delta0={},growth={},split={},votes={})",
+            self.paper.delta0, self.paper.growth, self.paper.split, self.votes
+        )
     }
 }
 

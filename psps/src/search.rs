@@ -139,7 +139,9 @@ pub struct IterationRecord {
 /// What the search found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SearchOutcome {
-    /// The last successful candidate, or the demo if none succeeded (Algorithm 1).
+    /// The last successful candidate, or the demo if none succeeded
+    /// (Algorithm 1); for a voting schedule, the last success at the delta it
+    /// decided succeeds ([`crate::Schedule::decided_success`]).
     pub best: Trajectory,
     /// The delta that made `best` (`None`: `best` is the demo).
     pub best_delta: Option<f64>,
@@ -176,9 +178,13 @@ impl SearchOutcome {
         (b > 0.0 && (a / b).is_finite()).then(|| a / b)
     }
 
-    /// The record of the last success, if any.
+    /// The record of `best`: the last success at `best_delta`, if any.
     pub fn best_record(&self) -> Option<&IterationRecord> {
-        self.history.iter().rev().find(|r| r.verdict.success)
+        let d = self.best_delta?;
+        self.history
+            .iter()
+            .rev()
+            .find(|r| r.verdict.success && r.delta == d)
     }
 }
 
@@ -401,6 +407,18 @@ fn run(
         };
         observer(&record);
         history.push(record);
+    }
+    if let Some(decided) = schedule.decided_success() {
+        // A voting schedule: learn its decided success, not a minority answer.
+        best_delta = decided;
+        best = decided
+            .and_then(|d| {
+                history
+                    .iter()
+                    .rev()
+                    .find(|r| r.verdict.success && r.delta == d)
+            })
+            .map_or_else(|| demo.clone(), |r| r.candidate.clone());
     }
     Ok(SearchOutcome {
         best,
@@ -761,5 +779,52 @@ mod tests {
             Err(SearchError::Config(c)) => assert_eq!(c.parameter, "weights"),
             other => panic!("{other:?}"),
         }
+    }
+
+    /// A voting schedule's minority success is not learned: at 0.1 the
+    /// answers fail, succeed, fail (decided: failure), at 0.05 fail, fail.
+    #[test]
+    fn a_voting_schedule_learns_its_decided_success_not_a_minority_answer() {
+        struct Scripted(Vec<bool>);
+        impl Teacher for Scripted {
+            fn judge(&mut self, q: &Query<'_>) -> Result<Verdict, TeacherError> {
+                Ok(if self.0[q.iteration] {
+                    Verdict::success()
+                } else {
+                    Verdict::failure("no")
+                })
+            }
+            fn name(&self) -> String {
+                "scripted".into()
+            }
+        }
+        let d = demo();
+        let run_with = |answers: Vec<bool>| {
+            let mut sched = crate::schedule::MajorityBisection::new(0.1, 2.0, 0.5, 3).unwrap();
+            let config = SearchConfig {
+                iterations: answers.len(),
+                ..SearchConfig::default()
+            };
+            run(
+                &d,
+                &config,
+                &mut sched,
+                &mut Scripted(answers),
+                &mut |_| {},
+                &mut |delta, w| shift(&d, &mut Vec::new(), delta, w),
+                &|t| (t.channel(0)[0], t.channel(0)[0]),
+            )
+            .unwrap()
+        };
+        let out = run_with(vec![false, true, false, false, false]);
+        let deltas: Vec<f64> = out.history.iter().map(|r| r.delta).collect();
+        assert_eq!(deltas, vec![0.1, 0.1, 0.1, 0.05, 0.05]);
+        assert_eq!((out.best_delta, &out.best), (None, &d));
+        assert!(out.best_record().is_none());
+        // decided success at 0.1 (2 of 3), then a minority success at 0.2
+        let out = run_with(vec![true, false, true, true, false, false]);
+        assert_eq!(out.best_delta, Some(0.1));
+        assert_eq!(out.best_record().unwrap().iteration, 2);
+        assert_eq!(out.best_cost(), d.channel(0)[0] + 0.1);
     }
 }

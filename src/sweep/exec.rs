@@ -53,6 +53,15 @@ pub fn schedule_for(
         ScheduleKind::Paper => Box::new(
             PaperSchedule::new(delta0, spec.growth, spec.split).map_err(|e| e.to_string())?,
         ),
+        ScheduleKind::Majority => Box::new(
+            psps::MajorityBisection::new(
+                delta0,
+                spec.growth,
+                spec.split,
+                psps::schedule::DEFAULT_MAJORITY_VOTES,
+            )
+            .map_err(|e| e.to_string())?,
+        ),
     })
 }
 

@@ -7,7 +7,8 @@
 //!
 //! ```toml
 //! scene = "feeding-2d"            # or a list, or a path to a scene file
-//! schedule = ["paper", "pbisect"] # the paper's doubling + bisection; probabilistic bisection
+//! schedule = ["paper", "pbisect", "majority"] # the paper's doubling + bisection; probabilistic
+//!                                 # bisection; the paper's with each delta decided by 2 of 3 votes
 //! delta0 = [2.5, 5, 10]           # omit for the scene's default
 //! growth = [2, 3]
 //! split = 0.5
@@ -39,6 +40,8 @@ pub enum ScheduleKind {
     Paper,
     /// Probabilistic bisection.
     Pbisect,
+    /// Majority bisection: the paper's, each delta asked until 2 of 3 answers agree.
+    Majority,
 }
 
 /// The feedback of a sweep run.
@@ -70,6 +73,7 @@ impl Named for ScheduleKind {
     const NAMES: &'static [(&'static str, Self)] = &[
         ("paper", ScheduleKind::Paper),
         ("pbisect", ScheduleKind::Pbisect),
+        ("majority", ScheduleKind::Majority),
     ];
 }
 
@@ -142,7 +146,8 @@ fn value_err(key: &str, message: impl Into<String>) -> GridError {
 pub struct RunSpec {
     /// Scene name or path.
     pub scene: String,
-    /// `paper` (doubling then bisection) or `pbisect` (probabilistic bisection).
+    /// `paper` (doubling then bisection), `pbisect` (probabilistic bisection)
+    /// or `majority` (majority bisection, for noisy teachers).
     pub schedule: ScheduleKind,
     /// First delta (rad or px), or the scene's default.
     pub delta0: Option<f64>,

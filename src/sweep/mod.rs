@@ -39,7 +39,9 @@ pub struct SweepArgs {
     /// Scenes (names in scenes/ or paths). [default: feeding-2d]
     #[arg(long, value_name = "LIST")]
     pub scene: Option<String>,
-    /// Schedules: `paper` (grow, then bisect) and/or `pbisect` (probabilistic bisection). [default: paper]
+    /// Schedules: `paper` (grow, then bisect), `pbisect` (probabilistic bisection) and/or
+    /// `majority` (the paper's, each delta decided by 2 of 3 answers: for noisy teachers).
+    /// [default: paper]
     #[arg(long, value_name = "LIST")]
     pub schedule: Option<String>,
     /// First deltas (rad or px). [default: the scene's]
