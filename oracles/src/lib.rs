@@ -3,6 +3,7 @@
 pub mod agreement;
 pub mod geometric;
 pub mod human;
+pub mod measurements;
 pub mod precheck;
 pub mod replay;
 pub mod scale;

@@ -21,9 +21,8 @@ use psps::{Query, Teacher, TeacherError, Trajectory, Verdict};
 use psps_sim::rice::{RiceScene, RolloutOptions, RolloutRecord, RolloutSummary, SettledScene};
 use serde::Serialize;
 
-/// Relative agreement the particle mass and the scale reading must reach at
-/// rest (5%).
-pub const SCALE_AGREEMENT: f64 = 0.05;
+use crate::measurements::RolloutMeasurements;
+pub use crate::measurements::{scale_agrees, SCALE_AGREEMENT};
 
 /// Time resolution (s) of the failure times reported for temporal feedback:
 /// grains leaving the spoon within one such bin give one time.
@@ -245,7 +244,6 @@ impl<'a> ScaleOracle<'a> {
         let (rec, s) = self
             .roll(query.candidate, label, perturb_seed)
             .map_err(|e| TeacherError::Failed(e.to_string()))?;
-        let agree = scale_agrees(s.target_mass_g, s.scale_target_g);
         let mut verdict = match invalid_reason(&rec, &s) {
             Some(r) => Verdict::failure(r),
             None if s.target_mass_g >= threshold_g => Verdict::success(),
@@ -280,25 +278,8 @@ impl<'a> ScaleOracle<'a> {
                 }
             }
         }
-        verdict = verdict
-            .with_measurement("target_mass_g", s.target_mass_g)
-            .with_measurement("scale_reading_g", s.scale_target_g)
-            .with_measurement("scale_agrees", f64::from(u8::from(agree)))
-            .with_measurement("demo_mass_g", demo_g)
-            .with_measurement("threshold_g", threshold_g)
-            .with_measurement("spoon_mass_g", s.spoon_mass_g)
-            .with_measurement(
-                "scoop_mass_g",
-                rec.scooped_mass_g(&self.settled.scene().geometry().source),
-            )
-            .with_measurement("source_mass_g", s.source_mass_g)
-            .with_measurement("spilled_mass_g", s.spilled_mass_g)
-            .with_measurement("lost_particles", s.lost_particles as f64)
-            .with_measurement("settled", f64::from(u8::from(s.settled)))
-            .with_measurement("valid", f64::from(u8::from(s.valid)))
-            .with_measurement("joint_limit_flags", s.joint_limit_flags as f64)
-            .with_measurement("sim_time_s", s.sim_time_s)
-            .with_measurement("wall_time_s", s.wall_time_s);
+        let scoop_g = rec.scooped_mass_g(&self.settled.scene().geometry().source);
+        verdict = RolloutMeasurements::of_rollout(&s, demo_g, threshold_g, scoop_g).record(verdict);
         let attempt = Attempt {
             iteration: Some(query.iteration),
             delta: query.delta,
@@ -320,14 +301,6 @@ fn check_threshold(threshold: f64) -> Result<(), ScaleError> {
     } else {
         Err(ScaleError::Threshold(threshold))
     }
-}
-
-/// Whether the particle mass and the scale reading agree within
-/// [`SCALE_AGREEMENT`] (relative to the larger; both below 0.5 g count as
-/// agreeing: an empty bowl).
-pub fn scale_agrees(particle_g: f64, scale_g: f64) -> bool {
-    let big = particle_g.abs().max(scale_g.abs());
-    big < 0.5 || (particle_g - scale_g).abs() <= SCALE_AGREEMENT * big
 }
 
 /// Why a rollout cannot count as a success, if it cannot.
