@@ -101,6 +101,7 @@ fn sweep_cmd(a: &sweep::SweepArgs) -> anyhow::Result<u8> {
             sweep::SweepError::Store(sweep::store::StoreError::Io { .. }) => {
                 exit::internal("writing the sweep's output", e)
             }
+            sweep::SweepError::Truth(e) => e,
             e => exit::bad_input(e.to_string()),
         })
 }

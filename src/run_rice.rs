@@ -597,17 +597,16 @@ pub fn sweep_run(
         spec.seed,
     )?;
     let mut schedule = crate::sweep::exec::schedule_for(spec, delta0, &demo, cfg)?;
-    let outcome = {
-        let mut t =
-            psps::with_trials(&mut oracle, spec.trials, spec.seed).map_err(|e| e.to_string())?;
-        psps::search(&demo, cfg, schedule.as_mut(), t.as_mut(), &mut |_| {})
-    }
-    .map_err(|e| e.to_string())?;
+    let (outcome, truly) =
+        crate::sweep::teacher::judged_search(spec, &demo, cfg, schedule.as_mut(), &mut oracle)?;
     let mass = outcome
         .best_record()
         .and_then(|r| measured(r, "target_mass_g"))
         .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
-    Ok(crate::sweep::exec::outcome_row(&outcome, mass))
+    Ok(crate::sweep::RunOutcome {
+        true_success: truly,
+        ..crate::sweep::exec::outcome_row(&outcome, mass)
+    })
 }
 
 /// The teacher slot of a human run: never asked (the person answers).

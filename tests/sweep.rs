@@ -399,3 +399,120 @@ fn threshold_is_a_grid_axis_and_typos_are_refused() {
         assert_bad_input(&o, &[flag, bad]);
     }
 }
+
+/// Issue 14: `teacher` is a grid axis (the oracle's runs keep the ids and
+/// rows of a grid without it); with `truth_deltas`/`truth_seeds` the sweep
+/// scans each setup once into `<out>/truth/` (a resumed sweep does not
+/// scan again) and `psps merge` scores every (schedule, teacher) against
+/// its delta*: the errors in summary.csv are the learned deltas of the
+/// rows minus the truth's delta*, recomputed here.
+#[test]
+fn teachers_are_an_axis_and_merge_scores_runs_against_the_truth() {
+    let d = tmp();
+    let (plain, taught) = (d.path().join("plain"), d.path().join("taught"));
+    let base = ["--scene", "feeding-2d", "--seeds", "0..4"];
+    let o = psps(
+        d.path(),
+        &[&["sweep", "--out", plain.to_str().unwrap()][..], &base].concat(),
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let args = [
+        &["sweep", "--out", taught.to_str().unwrap()][..],
+        &base,
+        &[
+            "--teacher",
+            "oracle,flip:p=0.3",
+            "--truth-deltas",
+            "4..40:4",
+            "--truth-seeds",
+            "4",
+        ],
+    ]
+    .concat();
+    let o = psps(d.path(), &args);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stderr.contains("the ground truth of"), "{}", o.stderr);
+    let (p, t) = (rows(&plain), rows(&taught));
+    assert_eq!(t.len(), 8);
+    for (id, line) in &p {
+        assert_eq!(t.get(id), Some(line), "the oracle's run {id} is unchanged");
+    }
+    let flipped: Vec<serde_json::Value> = t
+        .iter()
+        .filter(|(id, _)| !p.contains_key(*id))
+        .map(|(_, l)| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(flipped.len(), 4);
+    for v in &flipped {
+        assert_eq!(v["params"]["teacher"], "flip:p=0.3");
+        assert!(v["result"]["true_success"].is_boolean(), "{v}");
+    }
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(taught.join("truth.json")).unwrap()).unwrap();
+    let entry = truth.as_object().unwrap().values().next().unwrap();
+    let star = entry["delta_star"]
+        .as_f64()
+        .expect("delta* inside 4..40 px");
+    // Resumed: no new scan, no new run.
+    let o = psps(d.path(), &args);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(!o.stderr.contains("the ground truth of"), "{}", o.stderr);
+    assert!(o.stderr.contains("8 already in"), "{}", o.stderr);
+    let merged = d.path().join("merged");
+    let o = psps(
+        d.path(),
+        &[
+            "merge",
+            taught.to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    for f in ["true_success.png", "error_vs_failures.svg"] {
+        assert!(merged.join(f).exists(), "{f}");
+    }
+    let csv = std::fs::read_to_string(merged.join("summary.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let mut seen = 0;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let teacher = f[col("teacher")];
+        let learned: Vec<f64> = t
+            .values()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .filter(|v| v["params"]["teacher"].as_str().unwrap_or("oracle") == teacher)
+            .map(|v| v["result"]["best_delta"].as_f64().unwrap_or(0.0))
+            .collect();
+        let want = learned.iter().map(|x| x - star).sum::<f64>() / learned.len() as f64;
+        let got: f64 = f[col("delta_error_mean")].parse().unwrap();
+        assert!((got - want).abs() < 1e-9, "{teacher}: {got} vs {want}");
+        let unsafe_rate: f64 = f[col("unsafe_rate")].parse().unwrap();
+        let above = learned.iter().filter(|x| **x > star).count() as f64 / 4.0;
+        assert_eq!(unsafe_rate, above, "{teacher}");
+        assert_eq!(f[col("scored")], "4");
+        seen += 1;
+    }
+    assert_eq!(seen, 2, "one row per teacher");
+}
+
+#[test]
+fn bad_teachers_and_truth_settings_are_exit_2() {
+    let d = tmp();
+    let out = d.path().join("s");
+    for (extra, needle) in [
+        (&["--teacher", "human"][..], "--teacher"),
+        (&["--teacher", "flip:p=2"][..], "--teacher"),
+        (&["--teacher", "noisy:sigma=0.1"][..], "rice-serving"),
+        (&["--truth-deltas", "4..40:4"][..], "truth_seeds"),
+        (
+            &["--truth-deltas", "40..4:4", "--truth-seeds", "2"][..],
+            "--truth-deltas",
+        ),
+    ] {
+        let o = sweep(d.path(), &out, extra);
+        assert_bad_input(&o, &[needle]);
+    }
+}

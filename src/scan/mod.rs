@@ -215,6 +215,8 @@ pub enum Setup {
         path: PathBuf,
         /// The scale oracle's threshold fraction.
         threshold: f64,
+        /// The food preset (`None`: the scene's).
+        food: Option<String>,
         /// The candidate factory.
         factory: CandidateFactory,
         /// The setup's key.
@@ -233,7 +235,12 @@ impl Setup {
     /// The setup of a scene (name or path) with a threshold (rice-serving;
     /// `None`: 0.5) and a candidate factory. Bad input is an error naming
     /// the flag or file.
-    pub fn new(scene_arg: &str, threshold: Option<f64>, factory: CandidateFactory) -> Result<Self> {
+    pub fn new(
+        scene_arg: &str,
+        threshold: Option<f64>,
+        food: Option<&str>,
+        factory: CandidateFactory,
+    ) -> Result<Self> {
         let loc = scene::locate(scene_arg)?;
         let s = scene::load(&loc)?;
         let text = std::fs::read(&loc.path)
@@ -252,6 +259,11 @@ impl Setup {
                 if threshold.is_some() {
                     return Err(bad_input(
                         "--threshold: only rice-serving scenes have a scale oracle (feeding-2d's oracle is geometric)",
+                    ));
+                }
+                if food.is_some() {
+                    return Err(bad_input(
+                        "--food: only rice-serving scenes have food presets",
                     ));
                 }
                 let key = key_of(&[b"feeding-2d", &text, fac.as_bytes()]);
@@ -279,10 +291,12 @@ impl Setup {
                     &demo,
                     &threshold.to_le_bytes(),
                     fac.as_bytes(),
+                    food.unwrap_or("").as_bytes(),
                 ]);
                 Ok(Setup::Rice {
                     path,
                     threshold,
+                    food: food.map(String::from),
                     factory,
                     key,
                 })
@@ -291,7 +305,7 @@ impl Setup {
     }
 
     /// The setup's key: FNV-1a of the scene file, its demo file (rice), the
-    /// threshold and the candidate factory.
+    /// threshold, the food and the candidate factory.
     pub fn key(&self) -> &str {
         match self {
             Setup::Feeding2d { key, .. } | Setup::Rice { key, .. } => key,
@@ -344,13 +358,15 @@ impl Setup {
             Setup::Rice {
                 path,
                 threshold,
+                food,
                 factory,
                 key,
             } => ORACLES.with(|cell| {
                 let mut map = cell.borrow_mut();
                 let slot = (key.clone(), job.seed);
                 if !map.contains_key(&slot) {
-                    let made = crate::run_rice::sweep_oracle(path, None, *threshold, job.seed)?;
+                    let made =
+                        crate::run_rice::sweep_oracle(path, food.as_deref(), *threshold, job.seed)?;
                     map.insert(slot.clone(), made);
                 }
                 let (demo, oracle) = map.get_mut(&slot).expect("inserted above");
@@ -609,6 +625,35 @@ pub fn scan_csv(rows: &[Row<ScanJob, ScanOutcome>]) -> String {
     s
 }
 
+/// Writes scan.csv, scan.json and Fig. 5 (with a run's attempts) into `out`.
+pub fn write_outputs(
+    scene: &str,
+    setup: &Setup,
+    r: &ScanResult,
+    seeds: u64,
+    attempts: Option<&[(f64, f64, bool)]>,
+    out: &Path,
+) -> Result<()> {
+    let mut summary = ScanSummary::new(scene, setup, &r.stats);
+    summary.seeds = (0..seeds).collect();
+    let w = |p: PathBuf, text: String| {
+        std::fs::write(&p, text).map_err(|e| internal(format!("writing {}", p.display()), e))
+    };
+    w(out.join("scan.csv"), scan_csv(&r.rows))?;
+    w(
+        out.join("scan.json"),
+        serde_json::to_string_pretty(&summary).map_err(|e| internal("serializing scan.json", e))?
+            + "\n",
+    )?;
+    figure::write(
+        r,
+        setup,
+        attempts,
+        &out.join("fig5.png"),
+        &out.join("fig5.svg"),
+    )
+}
+
 /// The attempts of a `psps run` folder, for Fig. 5: (delta, value, success).
 fn run_attempts(dir: &Path) -> Result<Vec<(f64, f64, bool)>> {
     let p = dir.join("summary.json");
@@ -661,7 +706,7 @@ pub fn execute(args: &ScanArgs) -> Result<u8> {
     if args.bootstrap == 0 {
         return Err(bad_input("--bootstrap: expected N >= 1 resamples"));
     }
-    let setup = Setup::new(&args.scene, args.threshold, args.candidate.factory()?)?;
+    let setup = Setup::new(&args.scene, args.threshold, None, args.candidate.factory()?)?;
     let deltas = parse_deltas(args.deltas.as_deref().unwrap_or(match setup {
         Setup::Feeding2d { .. } => FEEDING2D_DELTAS,
         Setup::Rice { .. } => RICE_DELTAS,
@@ -689,23 +734,13 @@ pub fn execute(args: &ScanArgs) -> Result<u8> {
         &boot,
         &out,
     )?;
-    let mut summary = ScanSummary::new(&args.scene, &setup, &r.stats);
-    summary.seeds = (0..args.seeds).collect();
-    let w = |p: PathBuf, text: String| {
-        std::fs::write(&p, text).map_err(|e| internal(format!("writing {}", p.display()), e))
-    };
-    w(out.join("scan.csv"), scan_csv(&r.rows))?;
-    w(
-        out.join("scan.json"),
-        serde_json::to_string_pretty(&summary).map_err(|e| internal("serializing scan.json", e))?
-            + "\n",
-    )?;
-    figure::write(
-        &r,
+    write_outputs(
+        &args.scene,
         &setup,
+        &r,
+        args.seeds,
         attempts.as_deref(),
-        &out.join("fig5.png"),
-        &out.join("fig5.svg"),
+        &out,
     )?;
     let u = setup.unit();
     let (first, last) = (deltas[0], deltas[deltas.len() - 1]);

@@ -5,7 +5,7 @@
 
 use psps::{
     DistanceConfig, Feedback, PaperSchedule, ProbabilisticBisection, Schedule, SearchConfig,
-    SearchOutcome, Teacher, Trajectory,
+    SearchOutcome, Trajectory,
 };
 use psps_oracles::geometric::GeometricOracle;
 use psps_sim::feeding2d;
@@ -105,6 +105,7 @@ pub fn outcome_row(o: &SearchOutcome, final_mass_g: Option<f64>) -> RunOutcome {
         successes,
         final_mass_g,
         error: None,
+        true_success: None,
         budget_misses: o
             .history
             .iter()
@@ -135,25 +136,23 @@ impl Executor for BenchExecutor {
         let delta0 = spec.delta0.unwrap_or_else(|| s.delta0());
         match s {
             Scene::Feeding2d(scene) => {
-                let (demo, oracle) = feeding2d_setup(&scene, spec.seed);
+                let (demo, mut oracle) = feeding2d_setup(&scene, spec.seed);
                 let mut schedule = schedule_for(spec, delta0, &demo, &cfg)?;
-                let mut t =
-                    psps::with_trials(oracle, spec.trials, spec.seed).map_err(|e| e.to_string())?;
-                let outcome = search(&demo, &cfg, schedule.as_mut(), t.as_mut())?;
-                Ok(outcome_row(&outcome, None))
+                let (outcome, truly) = super::teacher::judged_search(
+                    spec,
+                    &demo,
+                    &cfg,
+                    schedule.as_mut(),
+                    &mut oracle,
+                )?;
+                Ok(RunOutcome {
+                    true_success: truly,
+                    ..outcome_row(&outcome, None)
+                })
             }
             Scene::RiceServing { .. } => crate::run_rice::sweep_run(&loc, spec, &cfg, delta0),
         }
     }
-}
-
-fn search(
-    demo: &Trajectory,
-    cfg: &SearchConfig,
-    schedule: &mut dyn Schedule,
-    teacher: &mut dyn Teacher,
-) -> Result<SearchOutcome, String> {
-    psps::search(demo, cfg, schedule, teacher, &mut |_| {}).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

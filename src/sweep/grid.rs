@@ -18,7 +18,10 @@
 //! smoother = "spline"
 //! food = "rice"                   # rice-serving only
 //! threshold = [0.3, 0.5]          # rice-serving only: the scale oracle's fraction of the demo's mass
+//! teacher = ["oracle", "noisy:sigma=0.1", "flip:p=0.1"]  # the oracle or simulated people
 //! seeds = "0..16"                 # 16 seeds, 0 to 15
+//! truth_deltas = "0.08..0.11:0.005"  # settings, not axes: score each run against the
+//! truth_seeds = 4                    # scan of its setup (psps scan), cached in <out>/truth/
 //! ```
 //!
 //! The text values are typed ([`ScheduleKind`], [`FeedbackKind`],
@@ -171,6 +174,13 @@ pub struct RunSpec {
     /// it are those of the sweeps before it existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threshold: Option<f64>,
+    /// The teacher: `None` for the scene's oracle, else a simulated person
+    /// wrapping it (`noisy:sigma=S`, `flip:p=P`, `strict:f=F`, `lenient:f=F`,
+    /// `myopic`, `fitted:FILE`; `psps_oracles::teachers`). Absent from the
+    /// JSON and the canonical text for the oracle, so the oracle's runs keep
+    /// the ids of grids without a teacher axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher: Option<String>,
     /// Seed: a fresh demonstration on feeding-2d, a perturbed pile on rice-serving.
     pub seed: u64,
 }
@@ -184,8 +194,12 @@ impl RunSpec {
         let threshold = self
             .threshold
             .map_or(String::new(), |t| format!(";threshold={t}"));
+        let teacher = self
+            .teacher
+            .as_ref()
+            .map_or(String::new(), |t| format!(";teacher={t}"));
         format!(
-            "scene={};schedule={};delta0={};growth={};split={};iterations={};feedback={};trials={};smoother={};food={}{}",
+            "scene={};schedule={};delta0={};growth={};split={};iterations={};feedback={};trials={};smoother={};food={}{}{}",
             self.scene,
             self.schedule,
             d0,
@@ -196,7 +210,8 @@ impl RunSpec {
             self.trials,
             self.smoother.name(),
             food,
-            threshold
+            threshold,
+            teacher
         )
     }
 
@@ -254,12 +269,56 @@ pub struct Grid {
     /// Scale-oracle thresholds (`None` = [`DEFAULT_THRESHOLD`]).
     #[serde(default = "no_threshold")]
     pub threshold: Vec<Option<f64>>,
+    /// Teachers (`None` = the scene's oracle).
+    #[serde(default = "oracle_only", skip_serializing_if = "is_oracle_only")]
+    pub teacher: Vec<Option<String>>,
     /// Seeds.
     pub seeds: Vec<u64>,
+    /// The ground truth the runs are scored against (`truth_deltas`,
+    /// `truth_seeds`): not an axis, a setting of the whole sweep.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truth: Option<TruthSpec>,
+}
+
+/// How a sweep measures the ground truth of each setup (a `psps scan` per
+/// setup, cached in `<out>/truth/`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TruthSpec {
+    /// The scan's deltas (`A..B:STEP` or a list).
+    pub deltas: String,
+    /// The scan's seeds, 0 to K-1.
+    pub seeds: u64,
 }
 
 fn no_threshold() -> Vec<Option<f64>> {
     vec![None]
+}
+
+fn oracle_only() -> Vec<Option<String>> {
+    vec![None]
+}
+
+fn is_oracle_only(v: &[Option<String>]) -> bool {
+    v == [None]
+}
+
+/// Parses a teacher of the grid: `oracle` is `None`; a simulated person
+/// (`psps_oracles::teachers::ModelSpec`) is kept as written; a person at
+/// the terminal or a replay has no place in a sweep.
+pub fn parse_teacher(key: &str, v: &str) -> Result<Option<String>, GridError> {
+    use psps_oracles::teachers::{ModelSpec, MODEL_FORMS};
+    let v = v.trim();
+    if v == "oracle" {
+        return Ok(None);
+    }
+    match ModelSpec::parse(v) {
+        Ok(Some(_)) => Ok(Some(v.to_string())),
+        Ok(None) => Err(value_err(
+            key,
+            format!("`{v}`: expected `oracle` or a simulated teacher ({MODEL_FORMS}); a person or a replay cannot judge a sweep"),
+        )),
+        Err(e) => Err(value_err(key, format!("`{v}`: {e}"))),
+    }
 }
 
 /// Raw grid values as strings, from flags or a TOML file, before parsing.
@@ -267,7 +326,7 @@ fn no_threshold() -> Vec<Option<f64>> {
 pub type RawGrid = BTreeMap<String, Vec<String>>;
 
 /// The keys a grid may set.
-pub const KEYS: [&str; 12] = [
+pub const KEYS: [&str; 15] = [
     "scene",
     "schedule",
     "delta0",
@@ -279,7 +338,10 @@ pub const KEYS: [&str; 12] = [
     "smoother",
     "food",
     "threshold",
+    "teacher",
     "seeds",
+    "truth_deltas",
+    "truth_seeds",
 ];
 
 /// Parses a grid TOML file's text into raw values.
@@ -503,7 +565,36 @@ impl Grid {
             .map(Some)
             .collect(),
         };
+        let teacher = match get("teacher") {
+            None => oracle_only(),
+            Some(v) => v
+                .iter()
+                .map(|t| parse_teacher(&label("teacher"), t))
+                .collect::<Result<_, _>>()?,
+        };
         let seeds = parse_seeds(&label("seeds"), &one("seeds", "0"))?;
+        let truth = match (get("truth_deltas"), get("truth_seeds")) {
+            (None, None) => None,
+            (Some(d), Some(k)) => {
+                let deltas = match d.as_slice() {
+                    [one] => one.clone(),
+                    many => many.join(","),
+                };
+                crate::scan::parse_deltas(&deltas)
+                    .map_err(|m| value_err(&label("truth_deltas"), m))?;
+                let seeds = match parse_usizes(&label("truth_seeds"), k)?.as_slice() {
+                    [n] => *n as u64,
+                    _ => return Err(value_err(&label("truth_seeds"), "expected one number K")),
+                };
+                Some(TruthSpec { deltas, seeds })
+            }
+            _ => {
+                return Err(value_err(
+                    &label("truth_deltas"),
+                    "truth_deltas and truth_seeds go together (the ground-truth scan's deltas and seeds)",
+                ))
+            }
+        };
         let grid = Self {
             scene,
             schedule,
@@ -516,7 +607,9 @@ impl Grid {
             smoother,
             food,
             threshold,
+            teacher,
             seeds,
+            truth,
         };
         no_dupes(&label("scene"), &grid.scene)?;
         no_dupes(&label("schedule"), &grid.schedule)?;
@@ -529,6 +622,7 @@ impl Grid {
         no_dupes(&label("smoother"), &grid.smoother)?;
         no_dupes(&label("food"), &grid.food)?;
         no_dupes(&label("threshold"), &grid.threshold)?;
+        no_dupes(&label("teacher"), &grid.teacher)?;
         let runs = [
             grid.scene.len(),
             grid.schedule.len(),
@@ -541,6 +635,7 @@ impl Grid {
             grid.smoother.len(),
             grid.food.len(),
             grid.threshold.len(),
+            grid.teacher.len(),
             grid.seeds.len(),
         ]
         .iter()
@@ -570,21 +665,24 @@ impl Grid {
                                         for &smoother in &self.smoother {
                                             for food in &self.food {
                                                 for &threshold in &self.threshold {
-                                                    for &seed in &self.seeds {
-                                                        out.push(RunSpec {
-                                                            scene: scene.clone(),
-                                                            schedule: *schedule,
-                                                            delta0,
-                                                            growth,
-                                                            split,
-                                                            iterations,
-                                                            feedback: *feedback,
-                                                            trials,
-                                                            smoother,
-                                                            food: food.clone(),
-                                                            threshold,
-                                                            seed,
-                                                        });
+                                                    for teacher in &self.teacher {
+                                                        for &seed in &self.seeds {
+                                                            out.push(RunSpec {
+                                                                scene: scene.clone(),
+                                                                schedule: *schedule,
+                                                                delta0,
+                                                                growth,
+                                                                split,
+                                                                iterations,
+                                                                feedback: *feedback,
+                                                                trials,
+                                                                smoother,
+                                                                food: food.clone(),
+                                                                threshold,
+                                                                teacher: teacher.clone(),
+                                                                seed,
+                                                            });
+                                                        }
                                                     }
                                                 }
                                             }
@@ -717,6 +815,7 @@ mod tests {
             smoother: SmootherKind::Spline,
             food: None,
             threshold: None,
+            teacher: None,
             seed: 3,
         };
         assert_eq!(

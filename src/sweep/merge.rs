@@ -1,6 +1,10 @@
 //! `psps merge DIR...`: combines sweep folders (shards, or resumed pieces)
-//! into `summary.csv`, one row per schedule aggregated over its seeds, and
-//! figures of the cost ratio and the failures per schedule.
+//! into `summary.csv`, one row per schedule (and teacher) aggregated over its
+//! seeds, and figures of the cost ratio and the failures per schedule. When
+//! the folders hold the ground truth (`truth.json`, a sweep with
+//! `truth_deltas`), each group is scored against it ([`GroupScores`]) and
+//! two more figures are drawn: error against failed queries, and the
+//! true-success rate.
 //!
 //! The rows are grouped by [`RunSpec::schedule_key`] and sorted by it; inside a
 //! group the runs are taken in id order, so sharded-then-merged and whole
@@ -50,6 +54,9 @@ pub enum MergeError {
     /// Writing the outputs failed.
     #[error("{0}: {1}")]
     Write(String, String),
+    /// A truth.json that cannot be read or disagrees with another.
+    #[error("{0}")]
+    Truth(String),
 }
 
 /// One schedule's aggregate over seeds.
@@ -85,6 +92,106 @@ pub struct ScheduleSummary {
     pub first_failure_mean: Option<f64>,
     /// Mean delivered mass of the returned trajectory (g), rice-serving.
     pub final_mass_g_mean: Option<f64>,
+    /// The runs scored against their setup's delta* (`None`: the folders
+    /// hold no truth for this setup; see [`super::truth`]).
+    pub scores: Option<GroupScores>,
+}
+
+/// A group's runs scored against the truth (over the runs without errors).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupScores {
+    /// The setup's delta* (rad or px).
+    pub delta_star: f64,
+    /// Runs scored.
+    pub scored: usize,
+    /// Mean of learned delta minus delta*.
+    pub delta_error_mean: f64,
+    /// 90% interval of that mean (normal: mean -+ 1.645 sd / sqrt(n)).
+    pub delta_error_lo: f64,
+    /// Upper bound.
+    pub delta_error_hi: f64,
+    /// Mean absolute error.
+    pub abs_error_mean: f64,
+    /// Fraction of runs whose learned delta lies above delta*.
+    pub unsafe_rate: f64,
+    /// Fraction whose learned trajectory truly succeeds (noise-free oracle).
+    pub true_success_rate: f64,
+    /// Its 90% Wilson interval.
+    pub true_success_lo: f64,
+    /// Upper bound.
+    pub true_success_hi: f64,
+    /// Runs whose bracket came to hold delta*.
+    pub contained_runs: usize,
+    /// Mean queries until it did, over those runs.
+    pub queries_to_contain_mean: Option<f64>,
+}
+
+/// z of a two-sided 90% interval.
+const Z90: f64 = 1.644_853_626_951_472_2;
+
+/// The Wilson score interval of `k` successes in `n` at [`Z90`].
+pub fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (n, p, z2) = (n as f64, k as f64 / n as f64, Z90 * Z90);
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = Z90 / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// Scores each group's runs against the truth of its setup (`truth` maps
+/// [`super::truth::setup_text`] to it); groups without a delta* stay unscored.
+pub fn score_summaries(
+    summaries: &mut [ScheduleSummary],
+    rows: &[RunRow],
+    truth: &BTreeMap<String, super::truth::Truth>,
+) {
+    for s in summaries.iter_mut() {
+        let Some(d) = truth
+            .get(&super::truth::setup_text(&s.params))
+            .and_then(|t| t.delta_star)
+        else {
+            continue;
+        };
+        let scores: Vec<super::truth::Score> = rows
+            .iter()
+            .filter(|r| r.params.schedule_key() == s.key && r.result.error.is_none())
+            .map(|r| super::truth::score(&r.result, d))
+            .collect();
+        if scores.is_empty() {
+            continue;
+        }
+        let n = scores.len();
+        let errs: Vec<f64> = scores.iter().map(|x| x.delta_error).collect();
+        let m = mean(&errs).unwrap_or(f64::NAN);
+        let sd = if n > 1 {
+            (errs.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        let half = Z90 * sd / (n as f64).sqrt();
+        let ok = scores.iter().filter(|x| x.true_success).count();
+        let (lo, hi) = wilson(ok, n);
+        let contained: Vec<f64> = scores
+            .iter()
+            .filter_map(|x| x.queries_to_contain.map(|q| q as f64))
+            .collect();
+        s.scores = Some(GroupScores {
+            delta_star: d,
+            scored: n,
+            delta_error_mean: m,
+            delta_error_lo: m - half,
+            delta_error_hi: m + half,
+            abs_error_mean: errs.iter().map(|e| e.abs()).sum::<f64>() / n as f64,
+            unsafe_rate: scores.iter().filter(|x| x.unsafe_answer).count() as f64 / n as f64,
+            true_success_rate: ok as f64 / n as f64,
+            true_success_lo: lo,
+            true_success_hi: hi,
+            contained_runs: contained.len(),
+            queries_to_contain_mean: mean(&contained),
+        });
+    }
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
@@ -126,6 +233,35 @@ pub fn collect_rows(dirs: &[PathBuf]) -> Result<Vec<RunRow>, MergeError> {
         return Err(MergeError::Empty);
     }
     Ok(by_id.into_values().map(|(r, _)| r).collect())
+}
+
+/// The union of the folders' `truth.json`; two folders that disagree on a
+/// setup's truth are an error.
+pub fn collect_truth(
+    dirs: &[PathBuf],
+) -> Result<BTreeMap<String, super::truth::Truth>, MergeError> {
+    let mut all: BTreeMap<String, (super::truth::Truth, String)> = BTreeMap::new();
+    for dir in dirs {
+        let Some(map) = super::truth::read(dir).map_err(|e| MergeError::Truth(format!("{e:#}")))?
+        else {
+            continue;
+        };
+        for (k, t) in map {
+            match all.get(&k) {
+                Some((old, where_)) if old != &t => {
+                    return Err(MergeError::Truth(format!(
+                        "the truth of {k} differs between {where_} and {}",
+                        dir.display()
+                    )))
+                }
+                Some(_) => {}
+                None => {
+                    all.insert(k, (t, dir.display().to_string()));
+                }
+            }
+        }
+    }
+    Ok(all.into_iter().map(|(k, (t, _))| (k, t)).collect())
 }
 
 /// Aggregates rows (any order) per schedule, sorted by schedule key.
@@ -175,6 +311,7 @@ pub fn summarize(rows: &[RunRow]) -> Vec<ScheduleSummary> {
                 no_failure_runs: ok.iter().filter(|r| r.result.bracket_hi.is_none()).count(),
                 first_failure_mean: mean(&firsts),
                 final_mass_g_mean: mean(&masses),
+                scores: None,
             }
         })
         .collect()
@@ -186,12 +323,34 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
     let mut s = String::from(
         "label,scene,schedule,delta0,growth,split,iterations,feedback,trials,smoother,food,runs,errors,\
          cost_ratio_mean,cost_ratio_std,cost_ratio_min,cost_ratio_max,failures_mean,failures_total,\
-         bracket_width_mean,no_failure_runs,first_failure_mean,final_mass_g_mean,threshold\n",
+         bracket_width_mean,no_failure_runs,first_failure_mean,final_mass_g_mean,threshold,teacher,\
+         delta_star,scored,delta_error_mean,delta_error_lo,delta_error_hi,abs_error_mean,unsafe_rate,\
+         true_success_rate,true_success_lo,true_success_hi,contained_runs,queries_to_contain_mean\n",
     );
     for x in summaries {
         let p = &x.params;
+        let scores = x.scores.as_ref().map_or_else(
+            || ",".repeat(11),
+            |g| {
+                format!(
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    g.delta_star,
+                    g.scored,
+                    g.delta_error_mean,
+                    g.delta_error_lo,
+                    g.delta_error_hi,
+                    g.abs_error_mean,
+                    g.unsafe_rate,
+                    g.true_success_rate,
+                    g.true_success_lo,
+                    g.true_success_hi,
+                    g.contained_runs,
+                    opt(g.queries_to_contain_mean)
+                )
+            },
+        );
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             x.label,
             csv_field(&p.scene),
             p.schedule,
@@ -216,6 +375,8 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
             opt(x.first_failure_mean),
             opt(x.final_mass_g_mean),
             opt(p.threshold),
+            csv_field(p.teacher.as_deref().unwrap_or("oracle")),
+            scores,
         );
     }
     s
@@ -232,13 +393,18 @@ fn csv_field(s: &str) -> String {
 /// `psps merge`: writes summary.csv and the figures; returns the summaries.
 pub fn merge(args: &MergeArgs) -> Result<Vec<ScheduleSummary>, MergeError> {
     let rows = collect_rows(&args.dirs)?;
-    let summaries = summarize(&rows);
+    let mut summaries = summarize(&rows);
+    let truth = collect_truth(&args.dirs)?;
+    score_summaries(&mut summaries, &rows, &truth);
     let werr = |p: &Path, e: String| MergeError::Write(p.display().to_string(), e);
     std::fs::create_dir_all(&args.out).map_err(|e| werr(&args.out, e.to_string()))?;
     let csv_path = args.out.join("summary.csv");
     std::fs::write(&csv_path, summary_csv(&summaries))
         .map_err(|e| werr(&csv_path, e.to_string()))?;
     super::plot::sweep_bars(&args.out, &summaries).map_err(|e| werr(&args.out, e))?;
+    if summaries.iter().any(|s| s.scores.is_some()) {
+        super::plot::truth_figures(&args.out, &summaries).map_err(|e| werr(&args.out, e))?;
+    }
     eprintln!(
         "merge: {} runs, {} schedules -> {}",
         rows.len(),
@@ -267,6 +433,7 @@ mod tests {
             smoother: psps::SmootherKind::Spline,
             food: None,
             threshold: None,
+            teacher: None,
             seed,
         };
         RunRow {
@@ -274,6 +441,7 @@ mod tests {
             params,
             result: RunOutcome {
                 budget_misses: Vec::new(),
+                true_success: None,
                 deltas: vec![1.0],
                 successes: vec![true],
                 bracket_lo: 1.0,

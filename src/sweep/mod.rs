@@ -6,6 +6,8 @@ pub mod grid;
 pub mod merge;
 mod plot;
 pub mod store;
+pub mod teacher;
+pub mod truth;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -71,9 +73,20 @@ pub struct SweepArgs {
     /// Scale-oracle thresholds, fractions of the demo's mass in (0, 1] (rice-serving). [default: 0.5]
     #[arg(long, value_name = "LIST")]
     pub threshold: Option<String>,
+    /// Teachers: `oracle` and/or simulated people (`noisy:sigma=S`, `flip:p=P`, `strict:f=F`,
+    /// `lenient:f=F`, `myopic`, `fitted:FILE`), seeded by each run's seed. [default: oracle]
+    #[arg(long, value_name = "LIST")]
+    pub teacher: Option<String>,
     /// Seeds: whole numbers and half-open ranges, `0..16` = 0 to 15. [default: 0]
     #[arg(long, value_name = "LIST")]
     pub seeds: Option<String>,
+    /// Score the runs against the ground truth: the deltas of a `psps scan` of each setup
+    /// (`A..B:STEP` or a list), run once and cached in <out>/truth/. With --truth-seeds.
+    #[arg(long, value_name = "A..B:STEP|LIST", allow_hyphen_values = true)]
+    pub truth_deltas: Option<String>,
+    /// The ground-truth scan's seeds, 0 to K-1. With --truth-deltas.
+    #[arg(long, value_name = "K")]
+    pub truth_seeds: Option<String>,
     /// Parallel runs. [default: all cores]
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
@@ -111,6 +124,9 @@ pub enum SweepError {
     /// The grid file cannot be read.
     #[error("{0}: {1}")]
     Io(String, std::io::Error),
+    /// The ground-truth scan of a setup failed.
+    #[error("the ground truth: {0:#}")]
+    Truth(anyhow::Error),
 }
 
 impl SweepArgs {
@@ -138,7 +154,10 @@ impl SweepArgs {
             ("smoother", &self.smoother),
             ("food", &self.food),
             ("threshold", &self.threshold),
+            ("teacher", &self.teacher),
             ("seeds", &self.seeds),
+            ("truth_deltas", &self.truth_deltas),
+            ("truth_seeds", &self.truth_seeds),
         ];
         let mut from_flag = std::collections::BTreeSet::new();
         for (key, value) in flags {
@@ -150,7 +169,12 @@ impl SweepArgs {
                     }
                     .into());
                 }
-                raw.insert(key.to_string(), grid::split_list(v));
+                let values = if key == "truth_deltas" {
+                    vec![v.clone()]
+                } else {
+                    grid::split_list(v)
+                };
+                raw.insert(key.to_string(), values);
                 from_flag.insert(key.to_string());
             }
         }
@@ -158,7 +182,7 @@ impl SweepArgs {
             if from_file.contains(k) {
                 format!("{file_label}: {k}")
             } else {
-                format!("--{k}")
+                format!("--{}", k.replace('_', "-"))
             }
         };
         Ok(Grid::from_raw(&raw, &label)?)
@@ -212,6 +236,14 @@ pub fn sweep(args: &SweepArgs, exec: &dyn Executor) -> Result<SweepReport, Sweep
             canonical: r.canonical(),
             message,
         })?;
+    }
+    teacher::prepare(&grid, &mine, &args.out).map_err(|message| SweepError::Invalid {
+        id: "-".into(),
+        canonical: "the grid's teachers".into(),
+        message,
+    })?;
+    if let Some(t) = &grid.truth {
+        truth::measure(&grid, t, &args.out, args.jobs).map_err(SweepError::Truth)?;
     }
     let json = serde_json::to_value(&grid).expect("a grid serializes");
     let batch = Batch {
@@ -399,6 +431,7 @@ impl RunOutcome {
             final_mass_g: None,
             error: Some(error),
             budget_misses: Vec::new(),
+            true_success: None,
         }
     }
 }

@@ -81,6 +81,13 @@ pub struct RunOutcome {
     /// (`psps::Smoothed::budget_miss`); absent from the JSON when none did.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub budget_misses: Vec<usize>,
+    /// Whether the learned trajectory (the demo if none succeeded) truly
+    /// succeeds: the noise-free oracle's verdict on the run's own pile,
+    /// asked after the search when the teacher was not that oracle
+    /// (`sweep::teacher::judged_search`); absent when it was (then it is
+    /// true by construction).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_success: Option<bool>,
 }
 
 /// One line of `runs.jsonl`: a job, its id and what it found.
