@@ -326,12 +326,26 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         .map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
 
     let mut schedule = cfg.schedule()?;
+    let simulated = matches!(choice, teacher_cli::TeacherChoice::Model(_));
     let mut iter_log = |r: &IterationRecord| {
         #[cfg(feature = "rerun")]
         if let Some(rec) = &rec {
             crate::rrd::log_iteration(rec, r);
         }
-        let _ = r;
+        // The lines above are the oracle's; a simulated person may answer otherwise.
+        if simulated {
+            println!(
+                "  iter {}/{}  the teacher says {}: {}",
+                r.iteration + 1,
+                cfg.iterations,
+                if r.verdict.success {
+                    "success"
+                } else {
+                    "FAILURE"
+                },
+                r.verdict.reason
+            );
+        }
     };
     // A person watches each candidate's rollout (one, whatever --trials) in
     // the recording; the oracle judges with --trials rollouts.

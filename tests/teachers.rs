@@ -511,6 +511,10 @@ fn rice_run(dir: &Path, teacher: &str, extra: &[&str]) -> Vec<serde_json::Value>
     verdict_lines(&dir.join("out/verdicts.jsonl"))
 }
 
+/// Also the re-judging path of `fitted:FILE`: the run's verdicts without
+/// their masses (as a person's file is) are re-judged on the run's pile,
+/// bit for bit the masses the run measured, before the fit refuses one
+/// verdict as too few.
 #[test]
 fn lenient_on_rice_serving_judges_by_its_fraction() {
     let d = tmp();
@@ -519,6 +523,28 @@ fn lenient_on_rice_serving_judges_by_its_fraction() {
     check_mass_rule(&v, "target_mass_g", |m| {
         0.3 * m["demo_mass_g"].as_f64().unwrap()
     });
+
+    let person: Vec<String> = v
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            r["measurements"] = serde_json::json!({});
+            r["teacher"] = "person".into();
+            r.to_string() + "\n"
+        })
+        .collect();
+    let file = crate::util::write(d.path(), "person.jsonl", &person.concat());
+    let o = rice(d.path(), &format!("fitted:{}", file.display()), &[], "fit");
+    crate::util::assert_bad_input(
+        &o,
+        &["person.jsonl", "1 verdict(s) with a mass: at least 3"],
+    );
+    let rj = verdict_lines(&d.path().join("fit/fitted_rejudged.jsonl"));
+    assert_eq!(rj.len(), 1);
+    assert_eq!(
+        rj[0]["measurements"]["target_mass_g"], v[0]["measurements"]["target_mass_g"],
+        "the same candidate on the same pile weighs the same"
+    );
 }
 
 #[test]

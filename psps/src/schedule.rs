@@ -441,7 +441,7 @@ impl MajorityBisection {
     /// each delta decided by a majority of `votes` (odd, >= 1; 1 is
     /// Algorithm 1). Errors name the parameter.
     pub fn new(delta0: f64, growth: f64, split: f64, votes: usize) -> Result<Self, ConfigError> {
-        if votes % 2 == 0 {
+        if votes.is_multiple_of(2) {
             return Err(ConfigError::new(
                 "votes",
                 format!("must be odd (a majority must exist), got {votes}"),
