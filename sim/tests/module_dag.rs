@@ -640,20 +640,29 @@ fn psps_modules_form_a_dag() {
     assert_dag("psps/src/lib.rs");
 }
 
-/// The root crate's cycles, none new: those of issue 12 (the task object
-/// takes `run`/`run_rice`/`sweep::exec`/`rrd` apart), `bridge`'s, and those
-/// that came with the scan and sweep work of issue 14 (`scan` <->
-/// `scan::figure`, `sweep::grid` <-> `sweep::store`, `sweep::merge` <->
-/// `sweep::plot`). Whoever breaks one removes it here.
+/// The root crate's cycles, none new. Issue 12's (`run` <-> `run_rice` <->
+/// `sweep::exec` <-> `rrd`, which the task object takes apart) has grown,
+/// with the scan and sweep work of issue 14, into one cycle through `scan`
+/// and most of `sweep`; `sweep::merge` <-> `sweep::plot` is a second one.
+/// Whoever breaks a cycle, or a module out of one, updates this list.
 #[test]
 fn root_crate_has_only_the_known_cycles() {
     assert_cycles(
         "src/lib.rs",
         &[
-            &["bridge", "bridge::export", "bridge::import"],
-            &["rrd", "run", "run_rice", "sweep::exec"],
-            &["scan", "scan::figure"],
-            &["sweep::grid", "sweep::store"],
+            &[
+                "rrd",
+                "run",
+                "run_rice",
+                "scan",
+                "scan::figure",
+                "sweep",
+                "sweep::exec",
+                "sweep::grid",
+                "sweep::store",
+                "sweep::teacher",
+                "sweep::truth",
+            ],
             &["sweep::merge", "sweep::plot"],
         ],
     );

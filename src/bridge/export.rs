@@ -17,8 +17,7 @@ use psps::Trajectory;
 use super::import::{check_limits, limits_of, summarize_violations, JointLimits};
 use super::{bad, cannot_write, BadInput, ExportArgs, ExportFormat};
 
-/// Default time (s) of the first key: one ALMotion cycle (ALMotion runs at 50 Hz).
-pub const DEFAULT_FIRST_KEY_TIME: f64 = 0.02;
+pub use super::DEFAULT_FIRST_KEY_TIME;
 
 /// The three lists `angleInterpolation` takes (plus `isAbsolute = true`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

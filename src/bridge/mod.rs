@@ -43,6 +43,10 @@ fn cannot_write(flag: &str, path: &std::path::Path, e: impl Into<anyhow::Error>)
 /// the default selection of `psps import`.
 pub use psps_sim::robot::LEFT_ARM;
 
+/// Default time (s) of the first key: one ALMotion cycle (ALMotion runs at 50 Hz).
+/// (Here, with the flag it is the default of; `export` uses it.)
+pub const DEFAULT_FIRST_KEY_TIME: f64 = 0.02;
+
 /// Recording formats `psps import` reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ImportFormat {
@@ -155,7 +159,7 @@ pub struct ExportArgs {
     /// positive, increasing times: every waypoint time t becomes
     /// t - t_0 + FIRST_KEY_TIME, which keeps every interval. The script first
     /// moves to the start pose slowly, so this first key is reached already.
-    #[arg(long, value_name = "SECONDS", default_value_t = export::DEFAULT_FIRST_KEY_TIME)]
+    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_FIRST_KEY_TIME)]
     pub first_key_time: f64,
     /// URDF whose joint limits the trajectory must respect
     /// [default: assets/pepper/pepper.urdf]. A value outside them, or beyond
