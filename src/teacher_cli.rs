@@ -7,9 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use psps::Teacher;
-use psps_oracles::teachers::{
-    fit_logistic, keys as tkeys, FittedModel, ModelSpec, ModelTeacher, MODEL_FORMS,
-};
+use psps_oracles::teachers::{fit_logistic, FittedModel, ModelSpec, ModelTeacher, MODEL_FORMS};
 use psps_oracles::verdicts::{read_verdicts, VerdictRecord};
 
 use crate::exit::{bad_input, internal};
@@ -107,55 +105,44 @@ pub fn fit_verdict_file(
     scene: &str,
     out: &Path,
 ) -> Result<FittedModel> {
-    use psps_oracles::agreement::{pair_records, MassSample};
+    use psps_oracles::agreement::pair_records;
+    use psps_oracles::measurements::Measurement;
     let shown = file.display().to_string();
     let bad = |e: String| bad_input(format!("--teacher fitted:{shown}: {e}"));
     let a = read_verdicts(file).map_err(|e| bad(e.to_string()))?;
-    let has = |r: &VerdictRecord, k: &str| r.measurements.get(k).is_some_and(|x| x.is_finite());
-    let (samples, rejudged) = if !a.is_empty()
-        && a.iter()
-            .all(|r| has(r, tkeys::TARGET_MASS_G) && has(r, tkeys::DEMO_MASS_G))
-    {
-        let x: Vec<(f64, bool)> = a
-            .iter()
-            .map(|r| {
-                let m = &r.measurements;
-                (m[tkeys::TARGET_MASS_G] / m[tkeys::DEMO_MASS_G], r.success)
-            })
-            .collect();
-        (x, None)
-    } else {
-        let mut rj = rejudger()?;
-        std::fs::create_dir_all(out)
-            .map_err(|e| internal(format!("creating {}", out.display()), e))?;
-        let path = out.join("fitted_rejudged.jsonl");
-        eprintln!("  fitted: re-judging the candidates stored in {shown} with the scale oracle");
-        let b = crate::compare::rejudge(&a, &mut rj, scene, &path)?;
-        let demo = rj
-            .demo_mass_g
-            .or_else(|| {
-                b.iter()
-                    .find_map(|r| r.measurements.get(tkeys::DEMO_MASS_G).copied())
-            })
-            .ok_or_else(|| bad("the oracle reported no demo mass".into()))?;
-        let pairing = pair_records(&a, &b);
-        let s: Vec<MassSample> = pairing
-            .pairs
-            .iter()
-            .filter_map(|&(i, j)| {
-                b[j].measurements
-                    .get(tkeys::TARGET_MASS_G)
-                    .map(|&mass_g| MassSample {
-                        reference_success: a[i].success,
-                        mass_g,
-                    })
-            })
-            .collect();
-        let x = s
-            .iter()
-            .map(|m| (m.mass_g / demo, m.reference_success))
-            .collect();
-        (x, Some(path))
+    // A record's mass (its trials' mean when judged with --trials).
+    let mass = |r: &VerdictRecord, m: Measurement| m.of(&r.measurements).filter(|x| x.is_finite());
+    let own: Option<Vec<(f64, bool)>> = a
+        .iter()
+        .map(|r| {
+            let x = mass(r, Measurement::TargetMassG)? / mass(r, Measurement::DemoMassG)?;
+            Some((x, r.success))
+        })
+        .collect();
+    let (samples, rejudged) = match own {
+        Some(x) if !x.is_empty() => (x, None),
+        _ => {
+            let mut rj = rejudger()?;
+            std::fs::create_dir_all(out)
+                .map_err(|e| internal(format!("creating {}", out.display()), e))?;
+            let path = out.join("fitted_rejudged.jsonl");
+            eprintln!(
+                "  fitted: re-judging the candidates stored in {shown} with the scale oracle"
+            );
+            let b = crate::compare::rejudge(&a, &mut rj, scene, &path)?;
+            let demo = rj
+                .demo_mass_g
+                .or_else(|| b.iter().find_map(|r| mass(r, Measurement::DemoMassG)))
+                .ok_or_else(|| bad("the oracle reported no demo mass".into()))?;
+            let x = pair_records(&a, &b)
+                .pairs
+                .iter()
+                .filter_map(|&(i, j)| {
+                    mass(&b[j], Measurement::TargetMassG).map(|m| (m / demo, a[i].success))
+                })
+                .collect();
+            (x, Some(path))
+        }
     };
     let fit = fit_logistic(&samples).map_err(|e| bad(e.to_string()))?;
     println!(

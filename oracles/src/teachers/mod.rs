@@ -21,7 +21,7 @@
 //! pass/fail search has no use for; they are not modelled.
 //!
 //! The models read the oracle's measurements (the scale oracle's
-//! [`keys`]); only [`TeacherModel::Flip`] works on any verdict (so on
+//! [`Measurement`]s); only [`TeacherModel::Flip`] works on any verdict (so on
 //! feeding-2d too). A rollout that is not a result or that passed a joint
 //! limit stays a failure under every mass model. Every random draw comes from
 //! the run's seed and the query's iteration (or the trial seed given to
@@ -36,22 +36,13 @@ use std::path::PathBuf;
 use psps::trials::trial_seed;
 use psps::{Query, Teacher, TeacherError, Verdict};
 
+use crate::measurements::Measurement;
+
 pub use logistic::{fit_logistic, fit_mass_samples, FitError, LogisticFit};
 
-/// The scale oracle's measurement keys the models read and write.
+/// The measurement keys the models write (they read the scale oracle's,
+/// [`Measurement`]).
 pub mod keys {
-    /// Delivered mass in the target bowl (g).
-    pub const TARGET_MASS_G: &str = "target_mass_g";
-    /// The demonstration's delivered mass (g).
-    pub const DEMO_MASS_G: &str = "demo_mass_g";
-    /// The oracle's threshold (g).
-    pub const THRESHOLD_G: &str = "threshold_g";
-    /// Mass in the spoon when it left the container (g).
-    pub const SCOOP_MASS_G: &str = "scoop_mass_g";
-    /// 1 if the rollout is a result.
-    pub const VALID: &str = "valid";
-    /// Joint-limit excursions.
-    pub const JOINT_LIMIT_FLAGS: &str = "joint_limit_flags";
     /// Written by the models: the oracle's own answer (1 success, 0 failure).
     pub const ORACLE_SUCCESS: &str = "oracle_success";
     /// Written by the mass models: the threshold the model applied (g).
@@ -304,9 +295,12 @@ pub fn decide(
             ))
         })
     };
-    let hard = v.measurements.get(keys::VALID).is_some_and(|x| *x == 0.0)
+    let hard = v
+        .measurements
+        .get(Measurement::Valid.key())
+        .is_some_and(|x| *x == 0.0)
         || v.measurements
-            .get(keys::JOINT_LIMIT_FLAGS)
+            .get(Measurement::JointLimitFlags.key())
             .is_some_and(|x| *x > 0.0);
     let mut out = v.clone();
     out.measurements
@@ -339,21 +333,36 @@ pub fn decide(
             };
         }
         TeacherModel::Noisy { sigma } => {
-            let demo = get(keys::DEMO_MASS_G)?;
-            let fraction = get(keys::THRESHOLD_G)? / demo;
+            let demo = get(Measurement::DemoMassG.key())?;
+            let fraction = get(Measurement::ThresholdG.key())? / demo;
             let drawn = fraction * (1.0 + sigma * draw_normal(seed, iteration));
-            by_mass(&mut out, keys::TARGET_MASS_G, "delivered", drawn * demo)?;
+            by_mass(
+                &mut out,
+                Measurement::TargetMassG.key(),
+                "delivered",
+                drawn * demo,
+            )?;
         }
         TeacherModel::Strict { f } | TeacherModel::Lenient { f } => {
-            let demo = get(keys::DEMO_MASS_G)?;
-            by_mass(&mut out, keys::TARGET_MASS_G, "delivered", f * demo)?;
+            let demo = get(Measurement::DemoMassG.key())?;
+            by_mass(
+                &mut out,
+                Measurement::TargetMassG.key(),
+                "delivered",
+                f * demo,
+            )?;
         }
         TeacherModel::Myopic => {
-            let threshold = get(keys::THRESHOLD_G)?;
-            by_mass(&mut out, keys::SCOOP_MASS_G, "scooped", threshold)?;
+            let threshold = get(Measurement::ThresholdG.key())?;
+            by_mass(
+                &mut out,
+                Measurement::ScoopMassG.key(),
+                "scooped",
+                threshold,
+            )?;
         }
         TeacherModel::Fitted(FittedModel { fit, .. }) => {
-            let x = get(keys::TARGET_MASS_G)? / get(keys::DEMO_MASS_G)?;
+            let x = get(Measurement::TargetMassG.key())? / get(Measurement::DemoMassG.key())?;
             let p = fit.p_success(x);
             out.measurements.insert(keys::TEACHER_P_SUCCESS.into(), p);
             out.success = !hard && draw_uniform(seed, iteration, 0) < p;
