@@ -205,14 +205,19 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
         write_grains(&out.join("bulk").join("grains.csv"), &b.grains)?;
         // every grain poured stayed in the cup: it did not overflow, and the
         // fill fraction is only a lower bound
-        let bound = if b.in_cup == b.poured {
-            "at least "
-        } else {
-            ""
-        };
+        let bound = if b.overflowed { "" } else { "at least " };
         println!(
-            "  loose fill fraction: {bound}{:.3} (bulk density {bound}{:.0} kg/m^3 at {} kg/m^3 per grain), {} grains in the struck cup of {} poured; {:.1} s",
-            b.fill_fraction, b.bulk_density, food.density, b.in_cup, b.poured, b.wall_time_s
+            "  loose fill fraction: {bound}{:.3} (bulk density {bound}{:.0} kg/m^3 at {} kg/m^3 per grain), {} grains in the cup struck level of {} poured ({}; {} struck off or spilled); core of the pile before the strike {}; {:.1} s",
+            b.fill_fraction,
+            b.bulk_density,
+            food.density,
+            b.in_cup,
+            b.poured,
+            if b.overflowed { "it overflowed" } else { "it did NOT overflow" },
+            b.struck_off,
+            b.core_fill_fraction
+                .map_or("-".to_string(), |f| format!("{f:.3}")),
+            b.wall_time_s
         );
         println!(
             "    target {:.3}-{:.2}: {} ({})",
@@ -278,7 +283,7 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
         bulk: bulk.as_ref(),
         bulk_inside: bulk.as_ref().map(|b| bulk_target.contains(b.fill_fraction)),
         bulk_target,
-        bulk_is_lower_bound: bulk.as_ref().map(|b| b.in_cup == b.poured),
+        bulk_is_lower_bound: bulk.as_ref().map(|b| !b.overflowed),
         spoon: spoon.as_ref(),
         spoon_target: None,
     };

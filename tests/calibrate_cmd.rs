@@ -109,6 +109,24 @@ fn calibrate_writes_its_report_and_grains() {
     assert!(fill > 0.3 && fill < 1.0, "fill {fill}");
     let dens = bulk["bulk_density"].as_f64().unwrap();
     assert!((dens - fill * 1150.0).abs() < 1e-6, "{dens}");
+    // the cup overflowed and was struck level: the fill is the loose bulk's, not a bound
+    assert_eq!(bulk["overflowed"], true, "{bulk}");
+    assert_eq!(j["bulk_is_lower_bound"], false);
+    let (in_cup, off) = (
+        bulk["in_cup"].as_u64().unwrap(),
+        bulk["struck_off"].as_u64().unwrap(),
+    );
+    assert!(off > 0 && in_cup + off == bulk["poured"].as_u64().unwrap());
+    // the fill, recomputed from the grains kept and the cup: a 12-sided
+    // prism of apothem 35 mm and depth 60 mm
+    let cup_v = 12.0 * 0.035f64.powi(2) * (std::f64::consts::PI / 12.0).tan() * 0.06;
+    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    assert!(
+        (fill - in_cup as f64 * grain_v / cup_v).abs() < 1e-9,
+        "{fill}"
+    );
+    // struck level: no grain centre above the rim (table top 0.58 + floor 0.02 + depth 0.06)
+    assert!(cup.iter().all(|g| g[2] <= 0.66 + 1e-6));
     let sp = &j["spoon"];
     assert!(o.stdout.contains("spoon test"), "{}", o.stdout);
     let spoonful = read_grains(&out.join("spoon/grains.csv"));

@@ -397,8 +397,18 @@ pub struct Bulk {
     pub fill_fraction: f64,
     /// fill_fraction x the grain density (kg/m^3).
     pub bulk_density: f64,
-    /// Grains poured (enough to overflow at 0.72 fill).
+    /// Grains poured: 0.98 of the cup's volume in grains, so that any
+    /// packing looser than 0.98 overflows.
     pub poured: usize,
+    /// Grains struck off: centre above the rim, in the collar (poured - in_cup).
+    pub struck_off: usize,
+    /// Whether the cup overflowed (grains above the rim before the strike):
+    /// only then is the fill fraction the loose bulk's, and not a lower
+    /// bound.
+    pub overflowed: bool,
+    /// Fill fraction of the pile's core (the settle report's: away from
+    /// the walls, 2 r above the floor to 3 r below the heap's surface).
+    pub core_fill_fraction: Option<f64>,
     /// Wall time (s).
     pub wall_time_s: f64,
     /// Whether the pour came to rest before its cap.
@@ -409,8 +419,10 @@ pub struct Bulk {
 }
 
 /// Rains grains of the scene's food into its source container (the cup)
-/// until it overflows, settles them, strikes it level at the rim (grains
-/// with their centre above it leave) and measures the fill fraction.
+/// until it overflows (0.98 of its volume in grains), with a collar on it
+/// (its walls raised by half its depth) that holds the overfill, settles
+/// them, strikes it level at the rim (grains with their centre above it
+/// leave) and measures the fill fraction of what stays.
 pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneError> {
     let start = Instant::now();
     let mut cfg = scene.config().clone();
@@ -418,7 +430,10 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
     let r = cfg.food().radius;
     let grain_v = grain_volume(r);
     let cup_v = src.inner_area() * (src.rim_z - src.floor_top_z);
-    cfg.particles.count = (0.72 * cup_v / grain_v).floor() as usize;
+    cfg.particles.count = (0.98 * cup_v / grain_v).floor() as usize;
+    // a collar: the walls raised by half the cup's depth hold the overfill
+    // (the pile fits them at the densest packing), the strike is at the rim
+    cfg.source.depth *= 1.5;
     cfg.particles.packing = 0.74;
     cfg.particles.pour = Pour::Rain;
     let filled = RiceScene::spoon_only(cfg, scene.file())?;
@@ -431,11 +446,15 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
         .collect();
     let fill = kept.len() as f64 * grain_v / cup_v;
     let density = scene.config().food().density;
+    let poured = settled.report.particles;
     Ok(Bulk {
+        struck_off: poured - kept.len(),
+        overflowed: kept.len() < poured,
+        core_fill_fraction: settled.report.fill_fraction,
         in_cup: kept.len(),
         fill_fraction: fill,
         bulk_density: fill * density,
-        poured: settled.report.particles,
+        poured,
         wall_time_s: start.elapsed().as_secs_f64(),
         settled: settled.report.settled,
         grains: kept,
