@@ -516,3 +516,31 @@ fn bad_teachers_and_truth_settings_are_exit_2() {
         assert_bad_input(&o, &[needle]);
     }
 }
+
+/// The shipped rice-serving grid parses: 3 schedules x 4 teachers x 16
+/// piles, the oracle's runs without a teacher in their ids.
+#[test]
+fn the_rice_schedules_grid_lists_192_runs() {
+    let d = tmp();
+    let grid = crate::util::repo().join("scenes/sweeps/rice-schedules.toml");
+    let out = d.path().join("s");
+    let o = psps(
+        &crate::util::repo(),
+        &[
+            "sweep",
+            "--grid",
+            grid.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--list",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let lines: Vec<&str> = o.stdout.lines().collect();
+    assert_eq!(lines.len(), 3 * 4 * 16);
+    let oracle = lines.iter().filter(|l| !l.contains("teacher=")).count();
+    assert_eq!(oracle, 3 * 16);
+    assert!(lines
+        .iter()
+        .any(|l| l.contains("teacher=fitted:scenes/sweeps/example-person.jsonl")));
+}
