@@ -2,7 +2,7 @@
 //! records (summary.json, iterations.csv, learned.csv, verdicts.jsonl, run.rrd, the figures) are
 //! the CLI's by construction.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Parser;
 use pyo3::prelude::*;
@@ -22,7 +22,7 @@ struct RunCli {
 
 /// The command line of `psps run` for keyword arguments: `name=value` is `--name value` (`_` as
 /// `-`), `name=True` is the bare flag, False and None leave it out.
-fn argv(scene: &str, out: &PathBuf, flags: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+fn argv(scene: &str, out: &Path, flags: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
     let mut v = vec![
         "--scene".to_string(),
         scene.to_string(),
