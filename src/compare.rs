@@ -32,6 +32,7 @@ use serde::Serialize;
 
 use crate::exit::bad_input;
 use crate::scene::Scene;
+use crate::task::{Overrides, Task};
 
 /// Command-line arguments of `psps compare`.
 #[derive(Debug, Clone, clap::Args)]
@@ -60,27 +61,20 @@ pub struct CompareArgs {
     #[arg(long, value_name = "G")]
     pub demo_mass: Option<f64>,
     /// rice-serving re-judging: the oracle's success threshold, a fraction of the demo's
-    /// mass (as `psps run --threshold`; the best-matching fraction is reported regardless).
-    #[arg(
-        long,
-        default_value_t = 0.5,
-        value_name = "F",
-        conflicts_with = "against"
-    )]
-    pub threshold: f64,
+    /// mass (as `psps run --threshold`; the best-matching fraction is reported regardless)
+    /// [default: the recorded one, else 0.5].
+    #[arg(long, value_name = "F", conflicts_with = "against")]
+    pub threshold: Option<f64>,
     /// rice-serving re-judging: the pile perturbation seed the candidates were shown with
-    /// (as `psps run --seed`; 0 = the settled pile as is).
-    #[arg(
-        long,
-        default_value_t = 0,
-        value_name = "S",
-        conflicts_with = "against"
-    )]
-    pub seed: u64,
+    /// (as `psps run --seed`; 0 = the settled pile as is) [default: the recorded one, else 0].
+    #[arg(long, value_name = "S", conflicts_with = "against")]
+    pub seed: Option<u64>,
 }
 
 /// What re-judging a scene's candidates needs.
 pub struct Rejudge {
+    /// The setup the oracle judges in (stamped on every re-judged record).
+    pub provenance: psps_oracles::provenance::Provenance,
     /// The scene's automated oracle.
     pub teacher: Box<dyn Teacher>,
     /// The scene's demonstration (the queries' `demo`).
@@ -89,48 +83,42 @@ pub struct Rejudge {
     pub demo_mass_g: Option<f64>,
 }
 
-/// Builds the oracle that re-judges candidates of `scene`:
-/// `feeding-2d` -> the 2D geometric oracle with the scene's demo (its `demo`
-/// file, else the generator's demo for its seed); `rice-serving` -> the
-/// scale oracle (success iff the target bowl gets `threshold` x the demo's
-/// mass) on the scene's settled pile, perturbed by `seed` unless it is 0 (as
-/// `psps run --seed`), with the demo weighed once ([`Rejudge::demo_mass_g`]).
-pub fn build_oracle(scene: &Scene, threshold: f64, seed: u64) -> Result<Rejudge> {
-    match scene {
-        Scene::Feeding2d(s2) => {
-            let demo = match &s2.demo {
-                Some(p) => Trajectory::read(p)?,
-                None => psps_sim::feeding2d::generate_demo(s2, s2.generator.seed()),
-            };
-            Ok(Rejudge {
-                teacher: Box::new(psps_oracles::geometric::GeometricOracle::new(
-                    s2.world.clone(),
-                )),
-                demo,
-                demo_mass_g: None,
-            })
+/// The task that re-judges candidates of a scene (named `name`):
+/// `feeding-2d` with the scene's demo (its `demo` file, else the generator's
+/// demo for its seed) unless `overrides` say otherwise; `rice-serving` as
+/// the overrides say (threshold, seed, demo, URDF, physics, food).
+pub fn rejudge_task(name: &str, scene: Scene, overrides: &Overrides) -> Result<Task> {
+    let mut o = overrides.clone();
+    if let Scene::Feeding2d(s2) = &scene {
+        if s2.demo.is_none() && o.demo.is_none() && o.demo_seed.is_none() {
+            o.demo_seed = Some(s2.generator.seed());
         }
-        Scene::RiceServing { path, .. } => {
-            use psps_oracles::scale::{ScaleConfig, ScaleOracle};
-            let rice = psps_sim::rice::RiceScene::from_file(path)?;
-            let demo = rice
-                .demo()
-                .cloned()
-                .ok_or_else(|| bad_input(format!("{}: the scene has no `demo`", path.display())))?;
+    }
+    Ok(Task::from_scene(
+        name,
+        scene,
+        &o,
+        psps::CandidateFactory::default(),
+    )?)
+}
+
+/// Builds the oracle that re-judges candidates from a task: the 2D
+/// geometric oracle, or the scale oracle (success iff the target bowl gets
+/// the task's threshold x the demo's mass) on the task's settled pile,
+/// perturbed by its seed unless it is 0 (as `psps run --seed`), with the
+/// demo weighed once ([`Rejudge::demo_mass_g`]).
+pub fn build_oracle(task: Task) -> Result<Rejudge> {
+    match task {
+        Task::Feeding2d(t) => Ok(Rejudge {
+            provenance: t.provenance().clone(),
+            teacher: Box::new(t.oracle()),
+            demo: t.demo().clone(),
+            demo_mass_g: None,
+        }),
+        Task::RiceServing(task) => {
+            let path = task.scene_file().to_path_buf();
             let t = std::time::Instant::now();
-            let settled = rice.settle(0);
-            let perturb = (seed != 0).then_some(seed);
-            let mut oracle = ScaleOracle::with_settled(
-                settled,
-                demo.clone(),
-                ScaleConfig {
-                    threshold,
-                    pile_seed: 0,
-                    perturb_seed: perturb,
-                },
-            )
-            .map_err(|e| bad_input(e.to_string()))?
-            .with_hook(Box::new(|a, _| {
+            let mut oracle = task.oracle()?.with_hook(Box::new(|a, _| {
                 if let Some(i) = a.iteration {
                     eprintln!(
                         "compare: re-judged iteration {} (delta {}): {:.2} g in the target, {}",
@@ -142,21 +130,98 @@ pub fn build_oracle(scene: &Scene, threshold: f64, seed: u64) -> Result<Rejudge>
                 }
             }));
             let demo_mass = oracle
-                .demo_mass_g(perturb)
+                .demo_mass_g(task.perturb_seed())
                 .map_err(|e| bad_input(format!("{}: the demo: {e}", path.display())))?;
             eprintln!(
                 "compare: {}: pile settled and demo weighed ({demo_mass:.2} g) in {:.1} s; re-judging at {:.0}% of it",
                 path.display(),
                 t.elapsed().as_secs_f64(),
-                threshold * 100.0
+                task.threshold() * 100.0
             );
             Ok(Rejudge {
+                provenance: task.provenance().clone(),
                 teacher: Box::new(oracle),
-                demo,
+                demo: task.demo().clone(),
                 demo_mass_g: Some(demo_mass),
             })
         }
     }
+}
+
+/// The task that re-judges the records `a` of `file`: the setup they
+/// recorded (re-created, refused naming the field if it cannot be), or with
+/// `--scene` (or records without provenance) that scene as it is.
+fn recorded_task(args: &CompareArgs, a: &[VerdictRecord]) -> Result<(String, Task)> {
+    use crate::task::recreate;
+    let recorded = recreate::recorded(a, &args.verdicts)?;
+    let (name, task) = match (&args.scene, recorded) {
+        (None, Some(p)) => {
+            let r = recreate::recreate(&p)?;
+            let loc = crate::scene::Located {
+                path: r.scene_file.clone(),
+                name: single_scene(a, &args.verdicts)?,
+            };
+            let scene = crate::scene::load(&loc)?;
+            let mut o = r.overrides;
+            if let Some(path) = r.urdf {
+                o.urdf = crate::run_rice::urdf_override(&crate::bridge::UrdfArgs {
+                    urdf: Some(path),
+                    ..Default::default()
+                })?;
+            }
+            let mut expected = p;
+            if let Some(t) = args.threshold {
+                o.threshold = Some(t);
+                expected.threshold = expected.threshold.map(|_| t);
+            }
+            if let Some(seed) = args.seed {
+                o.seed = Some(seed);
+                expected.pile_seed = expected.pile_seed.map(|_| seed);
+            }
+            let task = rejudge_task(&loc.name, scene, &o)?;
+            recreate::check(&expected, task.provenance())?;
+            (loc.name, task)
+        }
+        (scene_arg, _) => {
+            let scene_name = match scene_arg {
+                Some(s) => s.clone(),
+                None => single_scene(a, &args.verdicts)?,
+            };
+            let loc = crate::scene::locate(&scene_name)?;
+            let scene = crate::scene::load(&loc)?;
+            let o = Overrides {
+                threshold: Some(
+                    args.threshold
+                        .unwrap_or(crate::task::rice::DEFAULT_THRESHOLD),
+                ),
+                seed: Some(args.seed.unwrap_or(0)),
+                ..Overrides::default()
+            };
+            (scene_name, rejudge_task(&loc.name, scene, &o)?)
+        }
+    };
+    // Before any physics: the stored candidates must drive the scene's channels.
+    let want = task.demo().names();
+    if let Some(r) = a
+        .iter()
+        .find(|r| r.candidate.as_ref().is_some_and(|c| c.names() != want))
+    {
+        let got = r
+            .candidate
+            .as_ref()
+            .map(|c| c.names().join(", "))
+            .unwrap_or_default();
+        return Err(bad_input(format!(
+            "{}: candidate {} (iteration {}) has channels [{got}], but the {} scene {} drives [{}]: these verdicts are from another scene (choose it with --scene)",
+            args.verdicts.display(),
+            r.candidate_id,
+            r.iteration,
+            task.kind(),
+            task.scene_file().display(),
+            want.join(", ")
+        )));
+    }
+    Ok((name, task))
 }
 
 /// One candidate on which the two teachers disagree.
@@ -230,10 +295,9 @@ pub struct CompareReport {
 
 /// Runs `psps compare`.
 pub fn compare(args: &CompareArgs) -> Result<()> {
-    if args.against.is_none() && !(args.threshold > 0.0 && args.threshold <= 1.0) {
+    if let Some(t) = args.threshold.filter(|t| !(*t > 0.0 && *t <= 1.0)) {
         return Err(bad_input(format!(
-            "--threshold: expected a fraction in (0, 1], found {}",
-            args.threshold
+            "--threshold: expected a fraction in (0, 1], found {t}"
         )));
     }
     if let Some(m) = args.demo_mass {
@@ -271,13 +335,9 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
             (b, "files", path.display().to_string(), None, None)
         }
         None => {
-            let scene_name = match &args.scene {
-                Some(s) => s.clone(),
-                None => single_scene(&a, &args.verdicts)?,
-            };
-            let loc = crate::scene::locate(&scene_name)?;
-            let scene = crate::scene::load(&loc)?;
-            let mut rj = build_oracle(&scene, args.threshold, args.seed)?;
+            let (scene_name, task) = recorded_task(args, &a)?;
+            let scene_file = task.scene_file().display().to_string();
+            let mut rj = build_oracle(task)?;
             let path = out_dir.join("rejudged.jsonl");
             let b = rejudge(&a, &mut rj, &scene_name, &path)?;
             files.push(path.display().to_string());
@@ -300,7 +360,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
                 b,
                 "rejudge",
                 path.display().to_string(),
-                Some(loc.path.display().to_string()),
+                Some(scene_file),
                 demo_mass,
             )
         }
@@ -517,6 +577,7 @@ pub fn rejudge(
         };
         let mut rec = VerdictRecord::new(scene, &name, &query, &verdict, SystemTime::now());
         rec.seed = r.seed;
+        rec.provenance = Some(rj.provenance.clone());
         writer.append(&rec)?;
         out.push(rec);
     }
@@ -866,8 +927,8 @@ mod tests {
             out: Some(out.clone()),
             mass_key: "target_mass_g".into(),
             demo_mass: Some(30.0),
-            threshold: 0.5,
-            seed: 0,
+            threshold: None,
+            seed: None,
         };
         compare(&args).unwrap();
         let j: serde_json::Value =
@@ -915,8 +976,8 @@ mod tests {
             out: Some(dir.join("out")),
             mass_key: "target_mass_g".into(),
             demo_mass: None,
-            threshold: 0.5,
-            seed: 0,
+            threshold: None,
+            seed: None,
         };
         compare(&args).unwrap();
         let j: serde_json::Value = serde_json::from_str(
@@ -960,7 +1021,8 @@ mod tests {
     #[test]
     fn rejudge_feeding_2d_with_the_geometric_oracle() {
         let scene = crate::scene::load(&crate::scene::locate("feeding-2d").unwrap()).unwrap();
-        let rj = build_oracle(&scene, 0.5, 0).unwrap();
+        let rj = build_oracle(rejudge_task("feeding-2d", scene, &Overrides::default()).unwrap())
+            .unwrap();
         assert_eq!(rj.teacher.name(), "oracle-2d");
         let demo = rj.demo.clone();
         let down = shifted(&demo, 0.0, 150.0);
@@ -1009,8 +1071,8 @@ mod tests {
             out: None,
             mass_key: "target_mass_g".into(),
             demo_mass: None,
-            threshold: 0.5,
-            seed: 0,
+            threshold: None,
+            seed: None,
         };
         compare(&args).unwrap();
         let out = dir.join("compare");

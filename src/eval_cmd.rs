@@ -10,7 +10,6 @@ use psps::Trajectory;
 use psps_sim::rice::RolloutOptions;
 
 use crate::exit::{bad_input, internal};
-use crate::scene;
 
 /// `psps eval`'s flags.
 #[derive(Debug, Clone, Args)]
@@ -44,23 +43,24 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
     if let Some(p) = &args.rerun {
         crate::exit::check_output_file("--rerun", p)?;
     }
-    let loc = scene::locate(&args.scene)?;
-    let scene = crate::run_rice::load_scene(&loc.path, &args.urdf, &args.physics)?;
+    let (loc, task) = crate::run_rice::load_task(
+        &args.scene,
+        &args.urdf,
+        &args.physics,
+        args.seed,
+        psps::CandidateFactory::default(),
+        "eval",
+    )?;
     let traj = match &args.traj {
         Some(p) => Trajectory::read(p)?,
-        None => scene.demo().cloned().ok_or_else(|| {
-            bad_input(format!(
-                "{}: the scene has no `demo`; give --traj FILE",
-                loc.path.display()
-            ))
-        })?,
+        None => task.demo().clone(),
     };
     let shown = args.traj.as_ref().map_or_else(
         || "the scene's demo".to_string(),
         |p| p.display().to_string(),
     );
     // Said, not refused: eval is where one looks at what such a trajectory does.
-    let warnings = match (&args.traj, scene.robot_model()) {
+    let warnings = match (&args.traj, task.scene().robot_model()) {
         (Some(_), Some(model)) => {
             let limits = crate::bridge::import::model_limits(model, &args.urdf.describe());
             crate::bridge::export::robot_problems(&traj, &shown, &limits).0
@@ -70,7 +70,7 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
     for w in &warnings {
         eprintln!("psps eval: warning: {w}");
     }
-    let settled = scene.settle(0);
+    let settled = task.pile()?.settled;
     #[cfg(feature = "rerun")]
     let rec = match &args.rerun {
         Some(p) => Some(crate::rrd::open(p, "psps_eval")?),
@@ -84,7 +84,7 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
     }
     let opts = RolloutOptions {
         attempt: "eval".into(),
-        perturb_seed: (args.seed != 0).then_some(args.seed),
+        perturb_seed: task.perturb_seed(),
         ..RolloutOptions::default()
     };
     #[cfg(feature = "rerun")]

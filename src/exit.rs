@@ -145,12 +145,20 @@ fn is_replay_miss(cause: &(dyn std::error::Error + 'static)) -> bool {
 /// `psps::TrajectoryError` (a demo file), `psps::ConfigError` (a search
 /// parameter), `psps_sim::feeding2d::SceneError` and `psps_sim::rice::SceneError` (a scene file),
 /// `ChannelsError` (a demo the scene cannot use), a replay file that lacks
-/// a candidate asked for. Internal: [`Internal`] and
+/// a candidate asked for, a `TaskError` that is the input's
+/// ([`crate::task::TaskError::is_bad_input`]). Internal: [`Internal`] and
 /// anything else.
 pub fn classify(err: &anyhow::Error) -> u8 {
     for cause in err.chain() {
         if cause.is::<Internal>() {
             return INTERNAL;
+        }
+        if let Some(t) = cause.downcast_ref::<crate::task::TaskError>() {
+            return if t.is_bad_input() {
+                BAD_INPUT
+            } else {
+                INTERNAL
+            };
         }
         if cause.is::<BadInput>()
             || cause.is::<psps::TrajectoryError>()

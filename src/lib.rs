@@ -15,6 +15,7 @@ pub mod exit;
 pub mod figures;
 pub mod figures_rice;
 pub mod judge_cmd;
+pub mod out_dir;
 pub mod precheck_cmd;
 #[cfg(feature = "rerun")]
 pub mod rrd;
@@ -24,5 +25,6 @@ pub mod scan;
 pub mod scene;
 pub mod smooth_cmd;
 pub mod sweep;
+pub mod task;
 pub mod teacher_cli;
 pub mod teacher_fit;

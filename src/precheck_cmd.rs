@@ -6,10 +6,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 use psps::Trajectory;
-use psps_oracles::precheck::{self, PrecheckLimits, PrecheckScene, Prechecker};
+use psps_oracles::precheck::{self, PrecheckLimits};
 
 use crate::exit::{self, bad_input};
-use crate::scene;
 
 /// The long help of `psps precheck` (use it as the subcommand's
 /// `long_about` in main.rs).
@@ -120,19 +119,24 @@ pub fn execute(args: &PrecheckArgs) -> Result<u8> {
         ));
     }
     let factory = args.candidate.factory()?;
-    let loc = scene::locate(&args.scene)?;
-    let robot = args.urdf.robot_model()?;
-    let s =
-        PrecheckScene::load_with_robot(&loc.path, robot).map_err(|e| bad_input(e.to_string()))?;
+    let (loc, task) = crate::run_rice::load_task(
+        &args.scene,
+        &args.urdf,
+        &crate::run_rice::PhysicsArgs::default(),
+        0,
+        factory,
+        "precheck",
+    )?;
     if !args.json {
         println!(
             "psps precheck: scene {} with {} (robot `{}`)",
             loc.name,
             args.urdf.describe(),
-            s.robot.name()
+            task.robot()?.name()
         );
     }
-    let pc = Prechecker::new(&s.robot, &s.geometry, &s.demo, &args.limits())
+    let pc = task
+        .prechecker(&args.limits())
         .map_err(|e| bad_input(format!("--scene {}: {e}", args.scene)))?;
     if args.find_max {
         let f = pc
@@ -173,8 +177,8 @@ pub fn execute(args: &PrecheckArgs) -> Result<u8> {
     }
     let cand = match (&args.traj, args.delta) {
         (Some(path), _) => Trajectory::read(path)?,
-        (None, Some(d)) => factory
-            .candidate(&s.demo, d)
+        (None, Some(d)) => task
+            .candidate(d)
             .map_err(|e| bad_input(format!("--delta {d}: {e}")))?,
         (None, None) => {
             return Err(bad_input(

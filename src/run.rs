@@ -15,13 +15,16 @@ use psps::{
     CandidateFactory, Feedback, IterationRecord, PaperSchedule, Schedule, SearchConfig,
     SearchOutcome, SmootherKind, Teacher, Trajectory,
 };
-use psps_oracles::geometric::GeometricOracle;
-use psps_sim::feeding2d::{self, Scene2d, World2d};
+use psps_oracles::provenance::Provenance;
+use psps_sim::feeding2d::World2d;
 use serde::Serialize;
 
 use crate::exit::{self, bad_input, internal};
 use crate::figures;
+use crate::out_dir::OutDir;
 use crate::scene::{self, Scene};
+pub use crate::task::DemoSource;
+use crate::task::{Feeding2dTask, Overrides, Task};
 use crate::teacher_cli::{make_teacher, teacher_choice, TeacherChoice};
 
 /// Which inner-step minimizer (`--smoother`).
@@ -103,14 +106,20 @@ pub struct RunArgs {
     #[command(flatten)]
     pub candidate: CandidateArgs,
 
-    /// Output folder [default: out/<scene name>/].
+    /// Output folder [default: out/<scene name>/]. The run writes into a staging folder beside it
+    /// and moves it into place only when it succeeds: a failed run leaves earlier results as they
+    /// were. A folder that already holds results needs --overwrite.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 
+    /// Replace the results in a non-empty --out (only once the new run has succeeded).
+    #[arg(long)]
+    pub overwrite: bool,
+
     /// rice-serving: success iff the target bowl holds at least this fraction of the demo's mass
-    /// (in (0, 1]; the paper's 50%).
-    #[arg(long, default_value_t = 0.5, value_name = "FRACTION")]
-    pub threshold: f64,
+    /// (in (0, 1]; the paper's 50%) [default: 0.5; with --teacher replay:FILE, the recorded one].
+    #[arg(long, value_name = "FRACTION")]
+    pub threshold: Option<f64>,
 
     /// Judge each candidate K times with different seeds (repeated trials; success by a 50%
     /// quorum, the success rate recorded).
@@ -118,9 +127,10 @@ pub struct RunArgs {
     pub trials: usize,
 
     /// rice-serving: seed of the pile perturbation (0 = the settled pile as is); with --trials,
-    /// the base of the trial seeds. Both scenes: the seed of a simulated teacher's draws.
-    #[arg(long, default_value_t = 0, value_name = "S")]
-    pub seed: u64,
+    /// the base of the trial seeds Both scenes: the seed of a simulated teacher's draws
+    /// [default: 0; with --teacher replay:FILE, the recorded one].
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
 
     /// Where the rerun recording goes: `file` (the default: <out>/run.rrd; rice-serving logs every
     /// rollout, feeding-2d logs the candidates only with --teacher human), `FILE.rrd`, `connect`
@@ -343,6 +353,79 @@ pub fn rerun_target(args: &RunArgs, out: &Path, file_by_default: bool) -> Result
     Ok(t)
 }
 
+/// The task's overrides from `psps run`'s flags (`--urdf` resolved only for a
+/// rice-serving scene, so a 2D scene refuses it before reading meshes).
+pub fn overrides(args: &RunArgs, scene: &Scene) -> Result<Overrides> {
+    Ok(Overrides {
+        demo: args.demo.clone(),
+        demo_seed: args.demo_seed,
+        urdf: match scene {
+            Scene::RiceServing { .. } => crate::run_rice::urdf_override(&args.urdf)?,
+            Scene::Feeding2d(_) => None,
+        },
+        physics: None,
+        physics_rate_hz: args.physics.physics_rate,
+        solver_iterations: args.physics.solver_iterations,
+        food: None,
+        threshold: args.threshold,
+        seed: args.seed,
+    })
+}
+
+/// The setup recorded in a replay file, filled into `o` where the flags
+/// leave it open (`None`: the file records none).
+fn replay_setup(
+    file: &Path,
+    args: &RunArgs,
+    scene: &Scene,
+    o: &mut Overrides,
+) -> Result<Option<Provenance>> {
+    let records = psps_oracles::verdicts::read_verdicts(file)
+        .map_err(|e| bad_input(format!("--teacher replay:{}: {e}", file.display())))?;
+    let Some(p) = crate::task::recreate::recorded(&records, file)
+        .map_err(|e| bad_input(format!("--teacher replay:{}: {e}", file.display())))?
+    else {
+        return Ok(None);
+    };
+    // Before anything of the recorded setup is used: it must be this scene's kind.
+    let kind = match scene {
+        Scene::Feeding2d(_) => psps_sim::feeding2d::KIND,
+        Scene::RiceServing { .. } => crate::scene::RICE_SERVING,
+    };
+    if p.kind != kind {
+        return Err(bad_input(format!(
+            "--teacher replay:{}: the recorded setup cannot be re-created: field `provenance.kind`: \
+             the verdicts were judged on a `{}` scene ({}), this run is on a `{kind}` scene; \
+             replay them with --scene {}",
+            file.display(),
+            p.kind,
+            p.scene_file,
+            p.scene_file
+        )));
+    }
+    let r = crate::task::recreate::recreate(&p)
+        .map_err(|e| bad_input(format!("--teacher replay:{}: {e}", file.display())))?;
+    if args.demo.is_none() && args.demo_seed.is_none() {
+        o.demo = r.overrides.demo;
+        o.demo_seed = r.overrides.demo_seed;
+    }
+    if args.urdf.urdf.is_none() {
+        if let Some(path) = r.urdf {
+            o.urdf = crate::run_rice::urdf_override(&crate::bridge::UrdfArgs {
+                urdf: Some(path),
+                ..Default::default()
+            })?;
+        }
+    }
+    if args.physics.physics_rate.is_none() && args.physics.solver_iterations.is_none() {
+        o.physics = r.overrides.physics;
+    }
+    o.food = r.overrides.food;
+    o.threshold = o.threshold.or(r.overrides.threshold);
+    o.seed = o.seed.or(r.overrides.seed);
+    Ok(Some(p))
+}
+
 /// Resolves the flags against the scene's defaults and validates them; errors name the flag.
 pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
     let feedback = match args.feedback {
@@ -363,13 +446,17 @@ pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
     };
     cfg.search_config().validate().map_err(flag_error)?;
     cfg.schedule()?;
-    if !(args.threshold > 0.0 && args.threshold <= 1.0) {
+    if let Some(t) = args.threshold.filter(|t| !(*t > 0.0 && *t <= 1.0)) {
         return Err(bad_input(format!(
-            "--threshold: expected a fraction in (0, 1], found {}",
-            args.threshold
+            "--threshold: expected a fraction in (0, 1], found {t}"
         )));
     }
-    crate::teacher_cli::check_teacher(&args.teacher, scene, args.threshold)?;
+    crate::teacher_cli::check_teacher(
+        &args.teacher,
+        scene,
+        args.threshold
+            .unwrap_or(crate::task::rice::DEFAULT_THRESHOLD),
+    )?;
     rerun_target(args, Path::new("."), true)?; // the syntax, before any work
     if args.trials == 0 {
         return Err(bad_input("--trials: expected a whole number >= 1, found 0"));
@@ -387,85 +474,49 @@ pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
 /// `psps run`.
 pub fn execute(args: &RunArgs) -> Result<u8> {
     let loc = scene::locate(&args.scene)?;
+    // Before any work: a folder with results needs --overwrite.
+    let out = OutDir::check(
+        &args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&loc.name)),
+        args.overwrite,
+    )?;
     let scene = scene::load(&loc)?;
     let cfg = resolve(args, &scene)?;
-    match &scene {
-        Scene::Feeding2d(_) if args.urdf.urdf.is_some() => Err(bad_input(format!(
-            "--urdf: the 2D scene {} has no robot; --urdf is for rice-serving",
-            loc.name
-        ))),
-        Scene::Feeding2d(_)
-            if args.physics.physics_rate.is_some() || args.physics.solver_iterations.is_some() =>
-        {
-            Err(bad_input(format!(
-                "--physics-rate / --solver-iterations: the 2D scene {} has no physics; they are for rice-serving",
+    if let Scene::Feeding2d(_) = &scene {
+        if args.urdf.urdf.is_some() {
+            return Err(bad_input(format!(
+                "--urdf: the 2D scene {} has no robot; --urdf is for rice-serving",
                 loc.name
-            )))
+            )));
         }
-        Scene::Feeding2d(s) => execute_feeding2d(args, &loc, s, &cfg),
-        Scene::RiceServing { .. } => crate::run_rice::execute(
+    }
+    let mut o = overrides(args, &scene)?;
+    // A replay re-creates the setup its verdicts were judged against (what
+    // the flags leave open), and refuses a setup that differs from it.
+    let recorded = match teacher_choice(&args.teacher)? {
+        TeacherChoice::Replay(f) => replay_setup(&f, args, &scene, &mut o)?.map(|p| (f, p)),
+        _ => None,
+    };
+    let task = Task::from_scene(&loc.name, scene, &o, cfg.factory())?;
+    if let Some((f, p)) = &recorded {
+        crate::task::recreate::check(p, task.provenance())
+            .map_err(|e| bad_input(format!("--teacher replay:{}: {e}", f.display())))?;
+    }
+    match task {
+        Task::Feeding2d(t) => execute_feeding2d(args, &t, &cfg, out),
+        Task::RiceServing(t) => crate::run_rice::execute(
             args,
-            &loc,
+            &t,
             &cfg,
+            out,
             &crate::run_rice::RiceOptions {
-                threshold: args.threshold,
                 trials: args.trials,
-                seed: args.seed,
                 skip_precheck: args.skip_precheck,
             },
         ),
     }
-}
-
-/// Where a demonstration came from.
-#[derive(Debug, Clone, Serialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
-pub enum DemoSource {
-    /// Read from a file.
-    File {
-        /// The path as given.
-        path: String,
-    },
-    /// Drawn by the scene's generator.
-    Generated {
-        /// The seed.
-        seed: u64,
-    },
-}
-
-impl DemoSource {
-    /// The path, or `generated (seed S)`.
-    pub fn describe(&self) -> String {
-        match self {
-            DemoSource::File { path } => path.clone(),
-            DemoSource::Generated { seed } => format!("generated (seed {seed})"),
-        }
-    }
-}
-
-/// Reads (or draws) the demonstration of a 2D run and checks its channels.
-pub fn load_demo_2d(args: &RunArgs, scene: &Scene2d) -> Result<(Trajectory, DemoSource)> {
-    let (demo, source) = if let Some(seed) = args.demo_seed {
-        (
-            feeding2d::generate_demo(scene, seed),
-            DemoSource::Generated { seed },
-        )
-    } else {
-        let path = match (&args.demo, &scene.demo) {
-            (Some(p), _) => p.clone(),
-            (None, Some(p)) => p.clone(),
-            (None, None) => {
-                return Err(bad_input(format!(
-                    "{}: the scene has no `demo`; give one with --demo FILE or --demo-seed SEED",
-                    scene.source
-                )))
-            }
-        };
-        let shown = path.display().to_string();
-        (Trajectory::read(&path)?, DemoSource::File { path: shown })
-    };
-    World2d::xy(&demo).map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
-    Ok((demo, source))
 }
 
 /// Runs the search on the 2D task with `teacher` (the geometric oracle, a
@@ -564,6 +615,9 @@ pub struct Summary {
     pub iterations: Vec<IterationSummary>,
     /// The resolved configuration.
     pub config: RunConfig,
+    /// What the run was judged against: scene, demo, URDF, physics, food,
+    /// threshold and pile seed, with content hashes (as in every verdict record).
+    pub provenance: Provenance,
     /// Wall time of the search (s; the only field that varies between identical runs).
     pub wall_time_s: f64,
 }
@@ -572,15 +626,17 @@ fn ratio(a: f64, b: f64) -> Option<f64> {
     (b > 0.0 && (a / b).is_finite()).then(|| a / b)
 }
 
-/// Builds the summary of a finished run.
+/// Builds the summary of a finished run of a task (its name, kind, scene
+/// file, demo and its source, unit and provenance).
 #[allow(clippy::too_many_arguments)]
 pub fn summarize(
     scene_name: &str,
     kind: &str,
     scene_file: &Path,
     demo: &Trajectory,
-    source: DemoSource,
+    source: &DemoSource,
     unit: &str,
+    provenance: &Provenance,
     teacher: &str,
     cfg: &RunConfig,
     outcome: &SearchOutcome,
@@ -592,7 +648,7 @@ pub fn summarize(
         scene: scene_name.to_string(),
         kind: kind.to_string(),
         scene_file: scene_file.display().to_string(),
-        demo: source,
+        demo: source.clone(),
         demo_hash: demo.content_hash(),
         n: demo.len(),
         channels: demo.names().to_vec(),
@@ -630,6 +686,7 @@ pub fn summarize(
             })
             .collect(),
         config: *cfg,
+        provenance: provenance.clone(),
         wall_time_s,
     }
 }
@@ -694,34 +751,22 @@ pub fn write_records(dir: &Path, summary: &Summary, outcome: &SearchOutcome) -> 
     Ok(())
 }
 
-/// Creates the output folder; failure is bad input (the folder named by --out).
-pub fn create_out_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| {
-        bad_input(format!(
-            "--out {}: cannot create the folder: {e}",
-            dir.display()
-        ))
-    })
-}
-
 fn execute_feeding2d(
     args: &RunArgs,
-    loc: &scene::Located,
-    scene: &Scene2d,
+    task: &Feeding2dTask,
     cfg: &RunConfig,
+    out_dir: OutDir,
 ) -> Result<u8> {
-    let (demo, source) = load_demo_2d(args, scene)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&loc.name));
-    create_out_dir(&out)?;
+    let (demo, source) = (task.demo(), task.demo_source());
+    let world = task.world();
+    out_dir.create()?;
+    let out = out_dir.path().to_path_buf();
 
-    let oracle = GeometricOracle::new(scene.world.clone());
+    let oracle = task.oracle();
     println!(
         "psps run: scene {} ({}), demo {} ({} waypoints, {:.2} s)",
-        loc.name,
-        loc.path.display(),
+        task.name(),
+        task.scene_file().display(),
         source.describe(),
         demo.len(),
         demo.duration()
@@ -743,7 +788,7 @@ fn execute_feeding2d(
         cfg.endpoint_weight
     );
     let demo_verdict = oracle
-        .verdict(&demo)
+        .verdict(demo)
         .map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
     if demo_verdict.success {
         println!("  demo: success: {}", demo_verdict.reason);
@@ -760,8 +805,8 @@ fn execute_feeding2d(
     let rec = crate::rrd::open_target(&target, "psps_run")?;
     #[cfg(feature = "rerun")]
     if let Some(r) = &rec {
-        crate::rrd::log_world_2d(r, &scene.world);
-        crate::rrd::log_path_2d(r, "demo", &demo, None, [40, 40, 40])?;
+        crate::rrd::log_world_2d(r, world);
+        crate::rrd::log_path_2d(r, "demo", demo, None, [40, 40, 40])?;
         println!("  rerun: candidates logged to {}", target.describe());
     }
 
@@ -820,13 +865,15 @@ fn execute_feeding2d(
     let show = None;
     let oracle = crate::teacher_cli::model_teacher(
         &choice,
-        Box::new(GeometricOracle::new(scene.world.clone())),
-        args.seed,
+        Box::new(oracle),
+        args.seed.unwrap_or(0),
         |_| Err(bad_input("--teacher fitted: needs a rice-serving scene")),
     )?;
-    let mut teacher = make_teacher(&choice, oracle, show, &out, &loc.name, "px")?;
+    let mut teacher = make_teacher(&choice, oracle, show, &out, "px", |t, p| {
+        task.recorder(t, p)
+    })?;
     let teacher_name = teacher.name();
-    let outcome = run_feeding2d_with(&demo, cfg, teacher.as_mut(), &mut observer)?;
+    let outcome = run_feeding2d_with(demo, cfg, teacher.as_mut(), &mut observer)?;
     drop(teacher);
     let wall = start.elapsed().as_secs_f64();
     #[cfg(feature = "rerun")]
@@ -835,12 +882,13 @@ fn execute_feeding2d(
     }
 
     let summary = summarize(
-        &loc.name,
-        feeding2d::KIND,
-        &loc.path,
-        &demo,
+        task.name(),
+        psps_sim::feeding2d::KIND,
+        task.scene_file(),
+        demo,
         source,
         "px",
+        task.provenance(),
         &teacher_name,
         cfg,
         &outcome,
@@ -860,17 +908,17 @@ fn execute_feeding2d(
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    let demo_xy = xy(&demo)?;
+    let demo_xy = xy(demo)?;
     let learned_xy = xy(&outcome.best)?;
     let fig = figures::Fig3 {
-        world: &scene.world,
+        world,
         demo: &demo_xy,
         attempts: &attempts,
         learned: &learned_xy,
         learned_delta: outcome.best_delta.unwrap_or(0.0),
         title: format!(
             "PSPS on {}: {} attempts from δ₀ = {} px, bracket [{}, {}] px",
-            loc.name,
+            task.name(),
             attempts.len(),
             figures::fmt_delta(cfg.delta0),
             figures::fmt_delta(outcome.bracket.0),
@@ -907,6 +955,8 @@ fn execute_feeding2d(
     if let Some(s) = &outcome.stopped {
         println!("  stopped early: {s}");
     }
+    let out = out_dir.target().to_path_buf();
+    out_dir.commit()?;
     println!(
         "  wrote {}/{{summary.json, iterations.csv, learned.csv, fig3.png, fig3.svg}} in {:.2} s",
         out.display(),

@@ -3,31 +3,28 @@
 //! Fig. 5 (grams against delta) and Fig. 6 (each joint, demo and learned),
 //! and every rollout in `run.rrd`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Result;
 use psps::{IterationRecord, SearchOutcome, Teacher, Trajectory};
 use psps_oracles::human::{Presenter, RolloutPresenter};
-use psps_oracles::scale::{Attempt, ScaleConfig, ScaleOracle};
-use psps_sim::rice::{RiceScene, SettledScene};
+use psps_oracles::scale::Attempt;
 use serde::Serialize;
 
 use crate::exit::{bad_input, internal};
 use crate::figures;
-use crate::run::{self, DemoSource, RunArgs, RunConfig, Summary};
+use crate::run::{self, RunArgs, RunConfig, Summary};
 use crate::scene::Located;
+use crate::task::{Overrides, Pile, RiceTask, Task, UrdfOverride};
 use crate::teacher_cli;
 
-/// The rice-serving extras of a run (`--threshold`, `--trials`, `--seed`, ...).
+/// The rice-serving extras of a run that are not part of the task
+/// (`--trials`, `--skip-precheck`; threshold and seed are the task's).
 #[derive(Debug, Clone)]
 pub struct RiceOptions {
-    /// Success iff target mass >= threshold x the demo's.
-    pub threshold: f64,
     /// Judgements per candidate (repeated trials with different seeds).
     pub trials: usize,
-    /// Seed: 0 = the settled pile as is; otherwise the pile is perturbed by it.
-    pub seed: u64,
     /// Do not run the safety pre-check of the delta0 candidate.
     pub skip_precheck: bool,
 }
@@ -83,43 +80,6 @@ pub struct PrecheckSummary {
     pub safe: bool,
 }
 
-/// Loads the demonstration of a rice-serving run: `--demo` or the scene's.
-fn load_demo(args: &RunArgs, scene: &RiceScene) -> Result<(Trajectory, DemoSource)> {
-    if args.demo_seed.is_some() {
-        return Err(bad_input(
-            "--demo-seed: only feeding-2d draws demonstrations; give rice-serving a --demo FILE",
-        ));
-    }
-    match &args.demo {
-        Some(p) => Ok((
-            Trajectory::read(p)?,
-            DemoSource::File {
-                path: p.display().to_string(),
-            },
-        )),
-        None => {
-            let d = scene.demo().cloned().ok_or_else(|| {
-                bad_input(format!(
-                    "{}: the scene has no `demo`; give one with --demo FILE",
-                    scene.file().display()
-                ))
-            })?;
-            Ok((
-                d,
-                DemoSource::File {
-                    path: scene
-                        .file()
-                        .parent()
-                        .unwrap_or(Path::new(""))
-                        .join(&scene.config().demo)
-                        .display()
-                        .to_string(),
-                },
-            ))
-        }
-    }
-}
-
 /// `--physics-rate`, `--solver-iterations`: the scene's physics settings
 /// overridden for one command (a convergence study without editing TOML).
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -133,48 +93,69 @@ pub struct PhysicsArgs {
     pub solver_iterations: Option<usize>,
 }
 
-/// Loads a rice-serving scene with `--urdf` and the physics overrides
-/// applied; every error is bad input naming the file, flag or field.
-pub fn load_scene(
-    path: &Path,
+/// `--urdf` as a task override: the model with its meshes resolved and the
+/// spoon mount added (warnings on stderr); `None` without `--urdf`.
+pub fn urdf_override(urdf: &crate::bridge::UrdfArgs) -> Result<Option<UrdfOverride>> {
+    Ok(urdf
+        .urdf
+        .clone()
+        .zip(urdf.robot_model()?)
+        .map(|(path, model)| UrdfOverride { path, model }))
+}
+
+/// The rice-serving task of a `--scene` value with `--urdf`, the physics
+/// flags and a pile seed (for `eval` and `precheck`); a 2D scene is bad
+/// input naming the command.
+pub fn load_task(
+    scene_arg: &str,
     urdf: &crate::bridge::UrdfArgs,
     physics: &PhysicsArgs,
-) -> Result<RiceScene> {
-    let model = urdf.robot_model()?;
-    let mut c = psps_sim::rice::SceneConfig::from_file(path)?;
-    if let Some(r) = physics.physics_rate {
-        c.physics.rate_hz = r;
+    seed: u64,
+    factory: psps::CandidateFactory,
+    command: &str,
+) -> Result<(Located, RiceTask)> {
+    let loc = crate::scene::locate(scene_arg)?;
+    let scene = crate::scene::load(&loc)?;
+    if let crate::scene::Scene::Feeding2d(_) = scene {
+        return Err(bad_input(format!(
+            "--scene {scene_arg}: `psps {command}` needs a rice-serving scene (kind = \"rice-serving\", \
+             e.g. --scene rice-serving); {} is a `feeding-2d` scene (field `kind`)",
+            loc.path.display()
+        )));
     }
-    if let Some(n) = physics.solver_iterations {
-        c.physics.solver_iterations = n;
+    let o = Overrides {
+        urdf: urdf_override(urdf)?,
+        physics_rate_hz: physics.physics_rate,
+        solver_iterations: physics.solver_iterations,
+        seed: Some(seed),
+        ..Overrides::default()
+    };
+    match Task::from_scene(&loc.name, scene, &o, factory)? {
+        Task::RiceServing(t) => Ok((loc, *t)),
+        Task::Feeding2d(_) => Err(internal(
+            "loading the task",
+            anyhow::anyhow!("a rice-serving scene gave a 2D task"),
+        )),
     }
-    let flagged = physics.physics_rate.is_some() || physics.solver_iterations.is_some();
-    RiceScene::from_config_with_robot(c, path, model).map_err(|e| {
-        if flagged {
-            bad_input(format!(
-                "{e} (with --physics-rate / --solver-iterations applied)"
-            ))
-        } else {
-            bad_input(e.to_string())
-        }
-    })
 }
 
 /// Runs PSPS on a rice-serving scene.
-pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOptions) -> Result<u8> {
-    let scene = load_scene(&loc.path, &args.urdf, &args.physics)?;
-    let (demo, source) = load_demo(args, &scene)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&loc.name));
-    run::create_out_dir(&out)?;
+pub fn execute(
+    args: &RunArgs,
+    task: &RiceTask,
+    cfg: &RunConfig,
+    out_dir: crate::out_dir::OutDir,
+    opts: &RiceOptions,
+) -> Result<u8> {
+    let (scene, demo, source) = (task.scene(), task.demo(), task.demo_source());
+    out_dir.create()?;
+    let out = out_dir.path().to_path_buf();
 
     let c = scene.config();
     println!(
         "psps run: scene {} ({}), {}, demo {} ({} waypoints, {:.2} s)",
-        loc.name,
-        loc.path.display(),
+        task.name(),
+        task.scene_file().display(),
         args.urdf.describe(),
         source.describe(),
         demo.len(),
@@ -192,7 +173,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         cfg.growth,
         cfg.split,
         cfg.iterations,
-        opts.threshold * 100.0,
+        task.threshold() * 100.0,
         if opts.trials > 1 {
             format!("; {} trials per candidate", opts.trials)
         } else {
@@ -205,22 +186,12 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         println!("  pre-check of delta0 skipped (--skip-precheck)");
     } else {
         let t = Instant::now();
-        // the model the rollouts use (the scene's URDF or --urdf)
-        let model = scene
-            .robot_model()
-            .ok_or_else(|| internal("pre-check", anyhow::anyhow!("the scene has no robot")))?;
-        let pc = psps_oracles::precheck::Prechecker::new(
-            model,
-            scene.geometry(),
-            &demo,
-            &psps_oracles::precheck::PrecheckLimits::default(),
-        )
-        .map_err(|e| bad_input(format!("pre-check: {e}")))?;
-        // The run's own factory: the pre-checked candidate is the one executed first.
-        let cand = cfg
-            .factory()
-            .candidate(&demo, cfg.delta0)
-            .map_err(|e| internal("pre-check: computing the delta0 candidate", e))?;
+        // the robot the rollouts use (the scene's URDF or --urdf)
+        let pc = task
+            .prechecker(&psps_oracles::precheck::PrecheckLimits::default())
+            .map_err(|e| bad_input(format!("pre-check: {e}")))?;
+        // The task's one factory: the pre-checked candidate is the one executed first.
+        let cand = task.candidate(cfg.delta0)?;
         let report = pc
             .check(&cand)
             .map_err(|e| bad_input(format!("pre-check: {e}")))?;
@@ -233,7 +204,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
             eprintln!(
                 "pre-check of the delta0 = {} rad candidate FAILED: not running it (use --skip-precheck to run anyway; `psps precheck --scene {} --delta {}{}` for the report):",
                 cfg.delta0,
-                loc.name,
+                task.name(),
                 cfg.delta0,
                 args.candidate.flags()
             );
@@ -249,9 +220,10 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         );
     }
 
-    let t_settle = Instant::now();
-    let settled: SettledScene = scene.settle(0);
-    let settle_wall = t_settle.elapsed().as_secs_f64();
+    let Pile {
+        settled,
+        wall_time_s: settle_wall,
+    } = task.pile()?;
     println!(
         "  settled the pile in {:.2} s wall ({:.2} s simulated{})",
         settle_wall,
@@ -303,18 +275,8 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
             a.reason
         );
     };
-    let perturb = (opts.seed != 0).then_some(opts.seed);
-    let oracle = ScaleOracle::with_settled(
-        settled,
-        demo.clone(),
-        ScaleConfig {
-            threshold: opts.threshold,
-            pile_seed: 0,
-            perturb_seed: perturb,
-        },
-    )
-    .map_err(|e| bad_input(e.to_string()))?
-    .with_hook(Box::new(progress));
+    let perturb = task.perturb_seed();
+    let oracle = task.oracle_on(settled)?.with_hook(Box::new(progress));
     #[cfg(feature = "rerun")]
     let oracle = match &rec {
         Some(r) => oracle.with_rerun(r),
@@ -360,25 +322,27 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     } else {
         // fitted:FILE re-judges on a copy of the run's pile, apart from the run's attempts
         let pile = teacher_cli::is_fitted(&choice).then(|| oracle.settled().clone());
-        let config = *oracle.config();
         let fitted = |f: &Path| {
             teacher_cli::fit_verdict_file(
                 f,
-                || teacher_cli::rice_rejudger(pile, &demo, config),
-                &loc.name,
+                || teacher_cli::rice_rejudger(task, pile),
+                task.name(),
                 &out,
             )
         };
-        let model = teacher_cli::model_teacher(&choice, Box::new(&mut oracle), opts.seed, fitted)?;
+        let model =
+            teacher_cli::model_teacher(&choice, Box::new(&mut oracle), task.seed(), fitted)?;
         (
-            psps::with_trials(model, opts.trials, opts.seed).map_err(run::flag_error)?,
+            psps::with_trials(model, opts.trials, task.seed()).map_err(run::flag_error)?,
             None,
         )
     };
-    let mut teacher = teacher_cli::make_teacher(&choice, judged, show, &out, &loc.name, "rad")?;
+    let mut teacher = teacher_cli::make_teacher(&choice, judged, show, &out, "rad", |t, p| {
+        task.recorder(t, p)
+    })?;
     let teacher_name = teacher.name();
     let outcome: SearchOutcome = psps::search(
-        &demo,
+        demo,
         &cfg.search_config(),
         &mut schedule,
         teacher.as_mut(),
@@ -388,12 +352,13 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     let wall = start.elapsed().as_secs_f64();
 
     let base = run::summarize(
-        &loc.name,
+        task.name(),
         crate::scene::RICE_SERVING,
-        &loc.path,
-        &demo,
+        task.scene_file(),
+        demo,
         source,
         "rad",
+        task.provenance(),
         &teacher_name,
         cfg,
         &outcome,
@@ -414,7 +379,7 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
             })
     };
     let mass_of = |r: &IterationRecord, key: &str| {
-        measured(r, key)
+        crate::task::rice::measured(r, key)
             .or_else(|| watched(r, key))
             .unwrap_or(f64::NAN)
     };
@@ -436,32 +401,23 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
     });
     let summary = RiceSummary {
         base,
-        urdf: match &args.urdf.urdf {
-            Some(p) => p.display().to_string(),
-            None => scene
-                .file()
-                .parent()
-                .unwrap_or(Path::new(""))
-                .join(&scene.config().urdf)
-                .display()
-                .to_string(),
-        },
+        urdf: task.urdf_file().display().to_string(),
         demo_mass_g: demo_mass,
-        threshold_g: opts.threshold * demo_mass,
-        threshold: opts.threshold,
+        threshold_g: task.threshold() * demo_mass,
+        threshold: task.threshold(),
         masses_g: masses.clone(),
         scale_readings_g: readings,
         learned_mass_g: learned_mass,
         particles: scene.config().particles.count,
         total_mass_g: scene.total_mass_g(),
-        seed: opts.seed,
+        seed: task.seed(),
         trials: opts.trials,
         rollouts: attempts,
         precheck,
         settle_wall_time_s: settle_wall,
         realtime_factor: if wall_s > 0.0 { sim_s / wall_s } else { 0.0 },
     };
-    write_outputs(&out, &summary, &outcome, &demo)?;
+    write_outputs(&out, &summary, &outcome, demo)?;
     drop(oracle);
     #[cfg(feature = "rerun")]
     if let Some(r) = rec {
@@ -482,17 +438,10 @@ pub fn execute(args: &RunArgs, loc: &Located, cfg: &RunConfig, opts: &RiceOption
         summary.threshold_g,
         s.wall_time_s
     );
-    println!("  wrote {}", out.display());
+    let target = out_dir.target().to_path_buf();
+    out_dir.commit()?;
+    println!("  wrote {}", target.display());
     Ok(crate::exit::OK)
-}
-
-/// A verdict's measurement `key`: the mean over trials (`<key>_mean`, set by
-/// repeated trials) when present, else the single value.
-fn measured(r: &IterationRecord, key: &str) -> Option<f64> {
-    let m = &r.verdict.measurements;
-    m.get(&format!("{key}_mean"))
-        .or_else(|| m.get(key))
-        .copied()
 }
 
 fn write_outputs(
@@ -532,95 +481,6 @@ fn write_outputs(
         &out.join("fig6.svg"),
     )?;
     Ok(())
-}
-
-/// Settled piles, by scene file and food, shared by the runs of a sweep
-/// (settling is the expensive part; each rollout restores a clone).
-static SETTLED: std::sync::OnceLock<
-    std::sync::Mutex<std::collections::BTreeMap<String, SettledScene>>,
-> = std::sync::OnceLock::new();
-
-fn settled_for(path: &Path, food: Option<&str>) -> std::result::Result<SettledScene, String> {
-    let key = format!("{}|{}", path.display(), food.unwrap_or(""));
-    let cache = SETTLED.get_or_init(Default::default);
-    if let Some(s) = cache
-        .lock()
-        .map_err(|_| "settled-pile cache poisoned".to_string())?
-        .get(&key)
-    {
-        return Ok(s.clone());
-    }
-    let mut cfg = psps_sim::rice::SceneConfig::from_file(path).map_err(|e| e.to_string())?;
-    if let Some(f) = food {
-        cfg.food = f.to_string();
-        cfg.validate(path).map_err(|e| e.to_string())?;
-    }
-    let scene = RiceScene::from_config(cfg, path).map_err(|e| e.to_string())?;
-    let settled = scene.settle(0);
-    cache
-        .lock()
-        .map_err(|_| "settled-pile cache poisoned".to_string())?
-        .insert(key, settled.clone());
-    Ok(settled)
-}
-
-/// The demonstration and the scale oracle of a headless rice-serving job (a
-/// sweep run, a scan's rollout): the scene's demo, the pile settled once per
-/// process and perturbed by `seed` (0: as settled), the demo's mass on it
-/// already measured. The seam `psps scan` shares with the sweep until the
-/// task object owns this.
-pub fn sweep_oracle(
-    path: &Path,
-    food: Option<&str>,
-    threshold: f64,
-    seed: u64,
-) -> std::result::Result<(Trajectory, ScaleOracle<'static>), String> {
-    let settled = settled_for(path, food)?;
-    let demo = settled
-        .scene()
-        .demo()
-        .cloned()
-        .ok_or_else(|| format!("{}: the scene has no `demo`", path.display()))?;
-    let perturb = (seed != 0).then_some(seed);
-    let mut oracle = ScaleOracle::with_settled(
-        settled,
-        demo.clone(),
-        ScaleConfig {
-            threshold,
-            pile_seed: 0,
-            perturb_seed: perturb,
-        },
-    )
-    .map_err(|e| e.to_string())?;
-    oracle.demo_mass_g(perturb).map_err(|e| e.to_string())?;
-    Ok((demo, oracle))
-}
-
-/// One sweep run on a rice-serving scene: the scene's demonstration, the
-/// pile perturbed by the run's seed (0: as settled), the scale oracle.
-pub fn sweep_run(
-    loc: &Located,
-    spec: &crate::sweep::RunSpec,
-    cfg: &psps::SearchConfig,
-    delta0: f64,
-) -> std::result::Result<crate::sweep::RunOutcome, String> {
-    let (demo, mut oracle) = sweep_oracle(
-        &loc.path,
-        spec.food.as_deref(),
-        spec.threshold_or_default(),
-        spec.seed,
-    )?;
-    let mut schedule = crate::sweep::exec::schedule_for(spec, delta0, &demo, cfg)?;
-    let (outcome, truly) =
-        crate::sweep::teacher::judged_search(spec, &demo, cfg, schedule.as_mut(), &mut oracle)?;
-    let mass = outcome
-        .best_record()
-        .and_then(|r| measured(r, "target_mass_g"))
-        .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
-    Ok(crate::sweep::RunOutcome {
-        true_success: truly,
-        ..crate::sweep::exec::outcome_row(&outcome, mass)
-    })
 }
 
 /// The teacher slot of a human run: never asked (the person answers).

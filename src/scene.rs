@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use psps_sim::feeding2d::{self, Scene2d};
+use psps_sim::rice::SceneConfig;
 
 use crate::exit::bad_input;
 
@@ -19,21 +20,17 @@ pub const KINDS: &[&str] = &[feeding2d::KIND, RICE_SERVING];
 /// The `kind` of the Pepper rice-serving scene.
 pub const RICE_SERVING: &str = "rice-serving";
 
-/// The default initial delta of the rice-serving task (rad), the paper's.
-pub const RICE_SERVING_DELTA0: f64 = 0.1;
-
-/// A loaded scene.
+/// A loaded scene: the file parsed by its kind's one reader and validated.
 #[derive(Debug, Clone)]
 pub enum Scene {
     /// The paper's 2D feeding world.
     Feeding2d(Box<Scene2d>),
-    /// The Pepper rice-serving scene (physics in `psps_sim`, being built):
-    /// for now only its file and defaults are known here.
+    /// The Pepper rice-serving scene.
     RiceServing {
-        /// The scene file.
+        /// The scene file (relative paths in it resolve against its folder).
         path: PathBuf,
-        /// Its `delta0` if the file sets one, else [`RICE_SERVING_DELTA0`] (rad).
-        delta0: f64,
+        /// Its configuration, validated.
+        config: Box<SceneConfig>,
     },
 }
 
@@ -42,7 +39,7 @@ impl Scene {
     pub fn delta0(&self) -> f64 {
         match self {
             Scene::Feeding2d(s) => s.delta0,
-            Scene::RiceServing { delta0, .. } => *delta0,
+            Scene::RiceServing { config, .. } => config.delta0(),
         }
     }
 }
@@ -114,16 +111,24 @@ fn available() -> Vec<String> {
     names
 }
 
-/// Reads a scene file and parses it according to its `kind`.
+/// Only the `kind` of a scene file (every other key is left to the kind's reader).
+#[derive(serde::Deserialize)]
+struct Head {
+    kind: Option<toml::Value>,
+}
+
+/// Reads a scene file once and parses it with its kind's reader
+/// (`Scene2d::from_toml_str`, `SceneConfig::from_toml_str`: serde, unknown
+/// fields refused, then validated).
 pub fn load(loc: &Located) -> Result<Scene> {
     let path = &loc.path;
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| bad_input(format!("{shown}: {e}")))?;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+    let head: Head = toml::from_str(&text).map_err(|e: toml::de::Error| {
         bad_input(format!("{shown}: {}", e.to_string().trim_end()))
     })?;
-    let kind = match table.get("kind") {
-        Some(toml::Value::String(k)) => k.clone(),
+    let kind = match head.kind {
+        Some(toml::Value::String(k)) => k,
         Some(other) => {
             return Err(bad_input(format!(
                 "{shown}: `kind` must be a string, one of {}; found {other}",
@@ -142,23 +147,10 @@ pub fn load(loc: &Located) -> Result<Scene> {
         feeding2d::KIND => Ok(Scene::Feeding2d(Box::new(Scene2d::from_toml_str(
             &text, &shown, dir,
         )?))),
-        RICE_SERVING => {
-            let delta0 = match table.get("delta0") {
-                None => RICE_SERVING_DELTA0,
-                Some(v) => match v.as_float().or_else(|| v.as_integer().map(|i| i as f64)) {
-                    Some(d) if d.is_finite() && d > 0.0 => d,
-                    _ => {
-                        return Err(bad_input(format!(
-                            "{shown}: field `delta0`: must be a positive number of rad, found {v}"
-                        )))
-                    }
-                },
-            };
-            Ok(Scene::RiceServing {
-                path: path.clone(),
-                delta0,
-            })
-        }
+        RICE_SERVING => Ok(Scene::RiceServing {
+            path: path.clone(),
+            config: Box::new(SceneConfig::from_toml_str(&text, path)?),
+        }),
         other => Err(bad_input(format!(
             "{shown}: unknown `kind = \"{other}\"`; this build knows {}",
             quoted(KINDS)

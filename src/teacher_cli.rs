@@ -12,6 +12,7 @@ use psps_oracles::verdicts::{read_verdicts, VerdictRecord};
 
 use crate::exit::{bad_input, internal};
 use crate::scene::Scene;
+use crate::task::TaskError;
 
 /// Who judges the candidates (`--teacher`).
 #[derive(Debug, Clone, PartialEq)]
@@ -171,28 +172,27 @@ pub fn is_fitted(choice: &TeacherChoice) -> bool {
 /// scale oracle on `settled` (a copy of the run's pile, so the run's own
 /// attempts stay its own) with the run's threshold and seed.
 pub fn rice_rejudger(
+    task: &crate::task::RiceTask,
     settled: Option<psps_sim::rice::SettledScene>,
-    demo: &psps::Trajectory,
-    config: psps_oracles::scale::ScaleConfig,
 ) -> Result<crate::compare::Rejudge> {
-    use psps_oracles::scale::ScaleOracle;
     let settled = settled.ok_or_else(|| internal("fitted teacher", anyhow::anyhow!("no pile")))?;
-    let mut oracle = ScaleOracle::with_settled(settled, demo.clone(), config)
-        .map_err(|e| bad_input(e.to_string()))?;
+    let mut oracle = task.oracle_on(settled)?;
     let demo_mass_g = Some(
         oracle
-            .demo_mass_g(config.perturb_seed)
+            .demo_mass_g(task.perturb_seed())
             .map_err(|e| bad_input(format!("fitted teacher: the demo: {e}")))?,
     );
     Ok(crate::compare::Rejudge {
+        provenance: task.provenance().clone(),
         teacher: Box::new(oracle),
-        demo: demo.clone(),
+        demo: task.demo().clone(),
         demo_mass_g,
     })
 }
 
 /// Wraps `oracle` as `--teacher` asks, recording every verdict to
-/// `<out>/verdicts.jsonl`. A human also gets each candidate as a CSV under
+/// `<out>/verdicts.jsonl` with the task's provenance (`record`, the task's
+/// record writer). A human also gets each candidate as a CSV under
 /// `<out>/candidates/`, and shown by `show` if given (e.g. its rollout
 /// logged to rerun).
 pub fn make_teacher<'a>(
@@ -200,12 +200,11 @@ pub fn make_teacher<'a>(
     oracle: Box<dyn Teacher + 'a>,
     show: Option<Box<dyn psps_oracles::human::Presenter + 'a>>,
     out: &Path,
-    scene: &str,
     unit: &str,
+    record: impl FnOnce(Box<dyn Teacher + 'a>, &Path) -> Result<Box<dyn Teacher + 'a>, TaskError>,
 ) -> Result<Box<dyn Teacher + 'a>> {
     use psps_oracles::human::{CsvPresenter, HumanTeacher};
     use psps_oracles::replay::ReplayTeacher;
-    use psps_oracles::verdicts::{RecordingTeacher, VerdictWriter};
     let inner: Box<dyn Teacher + 'a> = match choice {
         TeacherChoice::Oracle | TeacherChoice::Model(_) => oracle,
         TeacherChoice::Human => {
@@ -224,8 +223,5 @@ pub fn make_teacher<'a>(
                 .map_err(|e| bad_input(format!("--teacher replay:{}: {e}", f.display())))?,
         ),
     };
-    let path = out.join("verdicts.jsonl");
-    let w = VerdictWriter::create(&path)
-        .map_err(|e| internal(format!("creating {}", path.display()), e))?;
-    Ok(Box::new(RecordingTeacher::new(inner, w, scene)))
+    Ok(record(inner, &out.join("verdicts.jsonl"))?)
 }

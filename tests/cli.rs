@@ -9,6 +9,7 @@ mod bad_input;
 mod calibrate_cmd;
 mod demo_2d;
 mod eval;
+mod provenance;
 mod run_feeding2d;
 mod run_rice;
 mod scan;

@@ -139,20 +139,24 @@ n 5.5
     assert_eq!(watched.len(), 2);
 
     let verdicts = out.join("verdicts.jsonl");
-    // The file names scene `rice-small`, which is no bundled scene: bad input.
+    // The records name their scene file by path and content hash: once the
+    // file changed, the setup is refused before any physics, naming the field.
+    let text = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(&scene, format!("{text}\n# changed\n")).unwrap();
     let o = psps(
         d.path(),
         &["compare", "--verdicts", verdicts.to_str().unwrap()],
     );
-    assert_bad_input(&o, &["rice-small"]);
+    assert_bad_input(&o, &["provenance.scene_hash"]);
+    assert!(!o.stderr.contains("re-judged"), "{}", o.stderr);
+    std::fs::write(&scene, text).unwrap();
+    // Restored, compare re-creates the recorded setup by itself (no --scene).
     let o = psps(
         d.path(),
         &[
             "compare",
             "--verdicts",
             verdicts.to_str().unwrap(),
-            "--scene",
-            scene.to_str().unwrap(),
             "--json",
         ],
     );
@@ -181,4 +185,51 @@ n 5.5
     let agree = human.iter().zip(&oracle).filter(|(a, b)| a == b).count();
     assert!((r["agreement"].as_f64().unwrap() - agree as f64 / 2.0).abs() < 1e-12);
     assert!(out.join("compare/compare_mass.png").is_file());
+}
+
+/// Verdicts recorded on feeding-2d, given to the rice-serving scene (as
+/// `compare --scene rice-serving` and as a `--teacher replay:` source), are
+/// refused with exit 2 before any physics: no pile is settled, no rollout run.
+#[test]
+fn verdicts_of_another_scene_are_refused_before_any_physics() {
+    let d = tmp();
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--out",
+            "two",
+            "--iterations",
+            "2",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let verdicts = d.path().join("two/verdicts.jsonl");
+    let v = verdicts.to_str().unwrap();
+    let t = std::time::Instant::now();
+    let o = psps(
+        d.path(),
+        &["compare", "--verdicts", v, "--scene", "rice-serving"],
+    );
+    assert_bad_input(&o, &["two/verdicts.jsonl", "another scene", "rice-serving"]);
+    assert!(!o.stderr.contains("settled"), "{}", o.stderr);
+    let replay = format!("replay:{v}");
+    let o = psps(
+        d.path(),
+        &[
+            "run",
+            "--teacher",
+            &replay,
+            "--out",
+            "rice",
+            "--skip-precheck",
+        ],
+    );
+    assert_bad_input(&o, &["--teacher replay:", "provenance.kind"]);
+    assert!(!o.stdout.contains("settled the pile"), "{}", o.stdout);
+    assert!(!d.path().join("rice").exists(), "nothing written");
+    // Both refusals come before the pile would be settled (seconds of physics).
+    assert!(t.elapsed().as_secs_f64() < 20.0, "{:?}", t.elapsed());
 }

@@ -256,3 +256,165 @@ fn temporal_feedback_and_discrete_smoother_run() {
     assert_eq!(s["config"]["smoother"], "discrete");
     assert_eq!(s["deltas"].as_array().unwrap().len(), 4);
 }
+
+/// `dir/verdicts.jsonl`, one JSON value per line.
+fn verdicts(dir: &std::path::Path) -> Vec<Value> {
+    std::fs::read_to_string(dir.join("verdicts.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// Largest distance (px) of a recorded candidate from the demo over the
+/// waypoints within `window` s of any of `times`.
+fn deviation_near(candidate: &Value, demo: &psps::Trajectory, times: &[f64], window: f64) -> f64 {
+    let t: Vec<f64> = candidate["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let ch: Vec<Vec<f64>> = candidate["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            c.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(t.len(), demo.len());
+    (0..t.len())
+        .filter(|&i| times.iter().any(|f| (t[i] - f).abs() <= window))
+        .map(|i| {
+            (0..ch.len())
+                .map(|j| (ch[j][i] - demo.channels()[j][i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Temporal feedback must act: after the first failure that reports times,
+/// the next candidate (same delta) differs from the one without feedback and
+/// stays closer to the demo within the window around those times.
+#[test]
+fn temporal_feedback_keeps_the_next_candidate_near_the_demo_where_it_failed() {
+    let cwd = tmp();
+    let run = |name: &str, feedback: &str| {
+        let dir = cwd.path().join(name);
+        let o = psps(
+            cwd.path(),
+            &[
+                "run",
+                "--scene",
+                "feeding-2d",
+                "--feedback",
+                feedback,
+                "--out",
+                dir.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        verdicts(&dir)
+    };
+    let (plain, fed) = (run("none", "none"), run("temporal", "temporal"));
+    let i = plain
+        .iter()
+        .position(|v| v["success"] == false && !v["failure_times"].as_array().unwrap().is_empty())
+        .expect("the default 2D run has a failure with failure times");
+    assert!(i + 1 < plain.len(), "a query after the first failure");
+    for k in 0..=i {
+        assert_eq!(
+            plain[k]["candidate_id"], fed[k]["candidate_id"],
+            "iteration {k}: no weight raised yet"
+        );
+    }
+    assert_eq!(plain[i + 1]["delta"], fed[i + 1]["delta"]);
+    assert_ne!(plain[i + 1]["candidate_id"], fed[i + 1]["candidate_id"]);
+    let demo = psps::Trajectory::read(&crate::util::bundled_demo()).unwrap();
+    let times: Vec<f64> = plain[i]["failure_times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let window = psps::feedback::DEFAULT_WINDOW_S;
+    let (d_plain, d_fed) = (
+        deviation_near(&plain[i + 1]["candidate"], &demo, &times, window),
+        deviation_near(&fed[i + 1]["candidate"], &demo, &times, window),
+    );
+    assert!(
+        d_fed < d_plain,
+        "near the failure times {times:?}: {d_fed} px with feedback, {d_plain} px without"
+    );
+}
+
+/// Regression (issue 12): a failed run into a folder of earlier results
+/// truncated their verdicts.jsonl (also when it was the run's own replay
+/// source) and left the old summary.json beside it. Now a non-empty --out
+/// needs --overwrite (exit 2 before any work), and a failed run, even with
+/// --overwrite, leaves every earlier file as it was and nothing beside it.
+#[test]
+fn a_failed_run_keeps_the_earlier_results() {
+    let cwd = tmp();
+    let out = cwd.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--scene",
+            "feeding-2d",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        psps(cwd.path(), &args)
+    };
+    let o = run(&[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let files = [
+        "summary.json",
+        "verdicts.jsonl",
+        "iterations.csv",
+        "learned.csv",
+        "fig3.png",
+    ];
+    let before: Vec<Vec<u8>> = files
+        .iter()
+        .map(|f| std::fs::read(out.join(f)).unwrap())
+        .collect();
+    let unchanged = |what: &str| {
+        for (f, b) in files.iter().zip(&before) {
+            assert_eq!(
+                &std::fs::read(out.join(f)).unwrap(),
+                b,
+                "{what}: {f} changed"
+            );
+        }
+        let beside: Vec<String> = std::fs::read_dir(cwd.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(beside, ["out"], "{what}: nothing left beside --out");
+    };
+    // Without --overwrite: refused before any work.
+    crate::util::assert_bad_input(&run(&[]), &["--out", "--overwrite"]);
+    unchanged("refused");
+    // Its own verdicts as the replay source, asked past what they hold: the
+    // run fails at iteration 7, after six verdicts were written.
+    let replay = format!("replay:{}", out.join("verdicts.jsonl").display());
+    let o = run(&["--overwrite", "--teacher", &replay, "--iterations", "8"]);
+    assert_ne!(o.code, 0, "{}", o.stdout);
+    assert!(o.stderr.contains("no recorded verdict"), "{}", o.stderr);
+    unchanged("failed replay");
+    // With --overwrite a run that succeeds replaces them.
+    let o = run(&["--overwrite", "--delta0", "4"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_ne!(std::fs::read(out.join("summary.json")).unwrap(), before[0]);
+    let s = summary(&out);
+    assert_eq!(s["deltas"][0], 4.0);
+}

@@ -218,6 +218,7 @@ n
             "1",
             "--out",
             "o",
+            "--overwrite",
             "--rerun",
             "mine.rrd",
         ],

@@ -24,6 +24,8 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use psps::{Query, Teacher, TeacherError, Trajectory, Verdict};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+pub use crate::provenance::Provenance;
+
 /// One recorded verdict: who judged which candidate, when, and what they said.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VerdictRecord {
@@ -58,6 +60,11 @@ pub struct VerdictRecord {
     /// The seed for a seeded judgement ([`Teacher::judge_seeded`]); `None` for [`Teacher::judge`].
     #[serde(default)]
     pub seed: Option<u64>,
+    /// What the verdict was judged against (scene, demo, URDF, physics, food,
+    /// threshold, pile seed), so that `psps compare` and `--teacher replay:`
+    /// can re-create the setup; `None` in files written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
     /// The candidate itself, so that `psps compare` can re-judge it; `None` when
     /// the recorder was told not to store candidates.
     #[serde(
@@ -90,6 +97,7 @@ impl VerdictRecord {
             reason: verdict.reason.clone(),
             timestamp: rfc3339_utc(at),
             seed: None,
+            provenance: None,
             candidate: None,
         }
     }
@@ -323,6 +331,7 @@ pub struct RecordingTeacher<T: Teacher, W: Write> {
     inner: T,
     writer: VerdictWriter<W>,
     scene: String,
+    provenance: Option<Provenance>,
     store_candidates: bool,
     clock: Clock,
 }
@@ -335,6 +344,7 @@ impl<T: Teacher, W: Write> RecordingTeacher<T, W> {
             inner,
             writer,
             scene: scene.to_string(),
+            provenance: None,
             store_candidates: true,
             clock: Box::new(SystemTime::now),
         }
@@ -344,6 +354,12 @@ impl<T: Teacher, W: Write> RecordingTeacher<T, W> {
     /// 20 bytes per value; `psps compare` needs them to re-judge).
     pub fn with_candidates(mut self, store: bool) -> Self {
         self.store_candidates = store;
+        self
+    }
+
+    /// Stamps every record with `provenance` (what the verdicts are judged against).
+    pub fn with_provenance(mut self, provenance: Provenance) -> Self {
+        self.provenance = Some(provenance);
         self
     }
 
@@ -382,6 +398,7 @@ impl<T: Teacher, W: Write> RecordingTeacher<T, W> {
             (self.clock)(),
         );
         rec.seed = seed;
+        rec.provenance = self.provenance.clone();
         if self.store_candidates {
             rec.candidate = Some(query.candidate.clone());
         }

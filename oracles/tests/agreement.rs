@@ -92,6 +92,7 @@ fn rec(id: &str, success: bool, seed: Option<u64>) -> VerdictRecord {
         reason: String::new(),
         timestamp: String::new(),
         seed,
+        provenance: None,
         candidate: None,
     }
 }

@@ -11,7 +11,7 @@
 //! threads. From the rows it writes `scan.csv`, `scan.json` and Fig. 5.
 //!
 //! The candidate, the seed's pile or demo and the oracle come from the
-//! functions the sweep runs use ([`crate::run_rice::sweep_oracle`],
+//! functions the sweep runs use ([`crate::sweep::exec::rice_oracle`],
 //! [`crate::sweep::exec::feeding2d_setup`], the run's candidate factory),
 //! behind one seam: [`Setup`].
 
@@ -333,12 +333,11 @@ impl Setup {
     pub fn execute(&self, job: &ScanJob) -> std::result::Result<ScanOutcome, String> {
         match self {
             Setup::Feeding2d { scene, factory, .. } => {
-                let (demo, oracle) = crate::sweep::exec::feeding2d_setup(scene, job.seed);
-                let cand = factory
-                    .candidate(&demo, job.delta)
-                    .map_err(|e| e.to_string())?;
+                let task = crate::sweep::exec::feeding2d_task(scene, job.seed, factory.clone())?;
+                let (demo, oracle) = (task.demo(), task.oracle());
+                let cand = task.candidate(job.delta).map_err(|e| e.to_string())?;
                 let v = oracle.verdict(&cand).map_err(|e| e.to_string())?;
-                let d = oracle.verdict(&demo).map_err(|e| e.to_string())?;
+                let d = oracle.verdict(demo).map_err(|e| e.to_string())?;
                 let clearance = v
                     .measurements
                     .get(psps_oracles::geometric::keys::MIN_CLEARANCE_PX)
@@ -365,8 +364,12 @@ impl Setup {
                 let mut map = cell.borrow_mut();
                 let slot = (key.clone(), job.seed);
                 if !map.contains_key(&slot) {
-                    let made =
-                        crate::run_rice::sweep_oracle(path, food.as_deref(), *threshold, job.seed)?;
+                    let made = crate::sweep::exec::rice_oracle(
+                        path,
+                        food.as_deref(),
+                        *threshold,
+                        job.seed,
+                    )?;
                     map.insert(slot.clone(), made);
                 }
                 let (demo, oracle) = map.get_mut(&slot).expect("inserted above");

@@ -7,13 +7,13 @@ use psps::{
     DistanceConfig, Feedback, PaperSchedule, ProbabilisticBisection, Schedule, SearchConfig,
     SearchOutcome, Trajectory,
 };
-use psps_oracles::geometric::GeometricOracle;
-use psps_sim::feeding2d;
+use std::collections::BTreeMap;
 
 use super::grid::{FeedbackKind, RunSpec, ScheduleKind};
 use super::store::RunOutcome;
 use super::Executor;
 use crate::scene::{self, Scene};
+use crate::task::{Overrides, RiceTask, Task};
 
 /// Probability that the teacher's verdict is right, assumed by the
 /// probabilistic-bisection schedule in sweeps.
@@ -78,14 +78,33 @@ pub fn pbisect(
         .map_err(|e| e.to_string())
 }
 
-/// The demonstration and the oracle of a headless feeding-2d job (a sweep
-/// run, a scan's judgement): a fresh hand-drawn demo from `seed`, the
-/// geometric oracle of the scene's world.
-pub fn feeding2d_setup(scene: &feeding2d::Scene2d, seed: u64) -> (Trajectory, GeometricOracle) {
-    (
-        feeding2d::generate_demo(scene, seed),
-        GeometricOracle::new(scene.world.clone()),
+/// The feeding-2d task of a headless job (a sweep run, a scan's
+/// judgement): the scene with a fresh hand-drawn demonstration from `seed`,
+/// the geometric oracle of its world, candidates by `factory`.
+pub fn feeding2d_task(
+    scene: &psps_sim::feeding2d::Scene2d,
+    seed: u64,
+    factory: psps::CandidateFactory,
+) -> Result<crate::task::Feeding2dTask, String> {
+    let name = std::path::Path::new(&scene.source).file_stem().map_or_else(
+        || scene.source.clone(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let o = Overrides {
+        demo_seed: Some(seed),
+        ..Overrides::default()
+    };
+    match Task::from_scene(
+        &name,
+        Scene::Feeding2d(Box::new(scene.clone())),
+        &o,
+        factory,
     )
+    .map_err(|e| e.to_string())?
+    {
+        Task::Feeding2d(t) => Ok(*t),
+        Task::RiceServing(_) => Err("internal: a feeding-2d scene gave another task".into()),
+    }
 }
 
 /// The sweep row of a finished search.
@@ -136,11 +155,12 @@ impl Executor for BenchExecutor {
         let delta0 = spec.delta0.unwrap_or_else(|| s.delta0());
         match s {
             Scene::Feeding2d(scene) => {
-                let (demo, mut oracle) = feeding2d_setup(&scene, spec.seed);
-                let mut schedule = schedule_for(spec, delta0, &demo, &cfg)?;
+                let task = feeding2d_task(&scene, spec.seed, cfg.factory())?;
+                let (demo, mut oracle) = (task.demo(), task.oracle());
+                let mut schedule = schedule_for(spec, delta0, demo, &cfg)?;
                 let (outcome, truly) = super::teacher::judged_search(
                     spec,
-                    &demo,
+                    demo,
                     &cfg,
                     schedule.as_mut(),
                     &mut oracle,
@@ -150,9 +170,97 @@ impl Executor for BenchExecutor {
                     ..outcome_row(&outcome, None)
                 })
             }
-            Scene::RiceServing { .. } => crate::run_rice::sweep_run(&loc, spec, &cfg, delta0),
+            Scene::RiceServing { .. } => {
+                let task = rice_task(&loc, s, spec.food.as_deref(), cfg.factory())?
+                    .with_seed(spec.seed)
+                    .with_threshold(spec.threshold_or_default())
+                    .map_err(|e| e.to_string())?;
+                rice_run(&task, spec, &cfg, delta0)
+            }
         }
     }
+}
+
+/// The rice-serving tasks of a sweep, by scene file and food: loaded once,
+/// their pile settled once and shared by every run (each run takes its seed
+/// with [`RiceTask::with_seed`]).
+static RICE_TASKS: std::sync::OnceLock<std::sync::Mutex<BTreeMap<String, RiceTask>>> =
+    std::sync::OnceLock::new();
+
+fn rice_task(
+    loc: &scene::Located,
+    scene: Scene,
+    food: Option<&str>,
+    factory: psps::CandidateFactory,
+) -> Result<RiceTask, String> {
+    let key = format!("{}|{}", loc.path.display(), food.unwrap_or(""));
+    let mut tasks = RICE_TASKS
+        .get_or_init(Default::default)
+        .lock()
+        .map_err(|_| "internal: the sweep's task cache is poisoned".to_string())?;
+    if let Some(t) = tasks.get(&key) {
+        return Ok(t.clone());
+    }
+    let o = Overrides {
+        food: food.map(str::to_string),
+        ..Overrides::default()
+    };
+    let Task::RiceServing(task) =
+        Task::from_scene(&loc.name, scene, &o, factory).map_err(|e| e.to_string())?
+    else {
+        return Err("internal: a rice-serving scene gave another task".into());
+    };
+    tasks.insert(key, (*task).clone());
+    Ok(*task)
+}
+
+/// The demonstration and the scale oracle of a headless rice-serving job
+/// (a scan's rollout) on the scene file `path`: the task's demo, its pile
+/// settled once per process and perturbed by `seed` (0: as settled), the
+/// demo's mass on it already measured.
+pub fn rice_oracle(
+    path: &std::path::Path,
+    food: Option<&str>,
+    threshold: f64,
+    seed: u64,
+) -> Result<(Trajectory, psps_oracles::scale::ScaleOracle<'static>), String> {
+    let loc = scene::locate(&path.display().to_string()).map_err(|e| format!("{e:#}"))?;
+    let s = scene::load(&loc).map_err(|e| format!("{e:#}"))?;
+    let task = rice_task(&loc, s, food, psps::CandidateFactory::default())?
+        .with_seed(seed)
+        .with_threshold(threshold)
+        .map_err(|e| e.to_string())?;
+    let mut oracle = task.oracle().map_err(|e| e.to_string())?;
+    oracle
+        .demo_mass_g(task.perturb_seed())
+        .map_err(|e| e.to_string())?;
+    Ok((task.demo().clone(), oracle))
+}
+
+/// One sweep run on a rice-serving task (its demonstration, its pile
+/// perturbed by its seed, its scale oracle, the run's teacher over it).
+fn rice_run(
+    task: &RiceTask,
+    spec: &RunSpec,
+    cfg: &psps::SearchConfig,
+    delta0: f64,
+) -> Result<RunOutcome, String> {
+    let demo = task.demo();
+    let mut oracle = task.oracle().map_err(|e| e.to_string())?;
+    oracle
+        .demo_mass_g(task.perturb_seed())
+        .map_err(|e| e.to_string())?;
+    let mut schedule = schedule_for(spec, delta0, demo, cfg)?;
+    let (outcome, truly) =
+        super::teacher::judged_search(spec, demo, cfg, schedule.as_mut(), &mut oracle)?;
+    let mass = outcome
+        .best_record()
+        .and_then(|r| crate::task::rice::measured(r, "target_mass_g"))
+        .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
+    Ok(RunOutcome {
+        true_success: truly,
+        ..outcome_row(&outcome, mass)
+    })
 }
 
 #[cfg(test)]

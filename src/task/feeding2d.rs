@@ -1,0 +1,162 @@
+//! The feeding-2d task: the paper's 2D world, a demonstration (the scene's
+//! file, `--demo`, or drawn from the scene's generator), the geometric oracle.
+
+use std::path::{Path, PathBuf};
+
+use psps::{CandidateFactory, Trajectory};
+use psps_oracles::geometric::GeometricOracle;
+use psps_oracles::provenance::Provenance;
+use psps_sim::feeding2d::{self, Scene2d, World2d};
+
+use super::{absolute, file_hash, DemoSource, Overrides, TaskError};
+
+/// The feeding-2d task (units: px, s).
+pub struct Feeding2dTask {
+    name: String,
+    scene_file: PathBuf,
+    scene: Scene2d,
+    demo: Trajectory,
+    demo_source: DemoSource,
+    factory: CandidateFactory,
+    provenance: Provenance,
+}
+
+impl Feeding2dTask {
+    /// Builds the task; the rice-serving overrides (URDF, physics, food) are refused.
+    pub(super) fn load(
+        name: &str,
+        scene: Scene2d,
+        o: &Overrides,
+        factory: CandidateFactory,
+    ) -> Result<Self, TaskError> {
+        if o.urdf.is_some() {
+            return Err(TaskError::Input(format!(
+                "--urdf: the 2D scene {name} has no robot; --urdf is for rice-serving"
+            )));
+        }
+        if o.physics.is_some() || o.physics_rate_hz.is_some() || o.solver_iterations.is_some() {
+            return Err(TaskError::Input(format!(
+                "--physics-rate / --solver-iterations: the 2D scene {name} has no physics; they are for rice-serving"
+            )));
+        }
+        if o.food.is_some() {
+            return Err(TaskError::Input(
+                "--food: only rice-serving scenes have food presets".into(),
+            ));
+        }
+        let scene_file = PathBuf::from(&scene.source);
+        let (demo, demo_source, demo_file) = if let Some(seed) = o.demo_seed {
+            (
+                feeding2d::generate_demo(&scene, seed),
+                DemoSource::Generated { seed },
+                None,
+            )
+        } else {
+            let path = match (&o.demo, &scene.demo) {
+                (Some(p), _) => p.clone(),
+                (None, Some(p)) => p.clone(),
+                (None, None) => {
+                    return Err(TaskError::Input(format!(
+                    "{}: the scene has no `demo`; give one with --demo FILE or --demo-seed SEED",
+                    scene.source
+                )))
+                }
+            };
+            let demo = Trajectory::read(&path).map_err(|e| TaskError::input(&e))?;
+            let shown = path.display().to_string();
+            (
+                demo,
+                DemoSource::File { path: shown },
+                Some(absolute(&path)),
+            )
+        };
+        World2d::xy(&demo)
+            .map_err(|e| TaskError::Input(format!("{}: {e}", demo_source.describe())))?;
+        let provenance = Provenance {
+            kind: feeding2d::KIND.into(),
+            scene_file: absolute(&scene_file),
+            scene_hash: file_hash(&scene_file, "the scene file")?,
+            demo_file,
+            demo_given: o.demo.is_some() && o.demo_seed.is_none(),
+            demo_seed: o.demo_seed,
+            demo_hash: demo.content_hash(),
+            urdf_file: None,
+            urdf_hash: None,
+            urdf_given: false,
+            physics: None,
+            food: None,
+            food_preset: None,
+            threshold: None,
+            pile_seed: None,
+        };
+        Ok(Self {
+            name: name.to_string(),
+            scene_file,
+            scene,
+            demo,
+            demo_source,
+            factory,
+            provenance,
+        })
+    }
+
+    /// The scene's name (file stem).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The scene file.
+    pub fn scene_file(&self) -> &Path {
+        &self.scene_file
+    }
+
+    /// The parsed scene (world, bundled demo, generator, delta0 in px).
+    pub fn scene(&self) -> &Scene2d {
+        &self.scene
+    }
+
+    /// The world: map, table, bowls, regions (px).
+    pub fn world(&self) -> &World2d {
+        &self.scene.world
+    }
+
+    /// The demonstration (channels `x`, `y` in px; s).
+    pub fn demo(&self) -> &Trajectory {
+        &self.demo
+    }
+
+    /// Where the demonstration came from.
+    pub fn demo_source(&self) -> &DemoSource {
+        &self.demo_source
+    }
+
+    /// The candidate factory.
+    pub fn factory(&self) -> &CandidateFactory {
+        &self.factory
+    }
+
+    /// The candidate for `delta` (px, >= 0) with the base weights.
+    pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
+        super::candidate(&self.factory, &self.demo, delta)
+    }
+
+    /// The task's geometric oracle (success: the path enters the rice, then
+    /// the target, and never crosses the table or a bowl wall).
+    pub fn oracle(&self) -> GeometricOracle {
+        GeometricOracle::new(self.scene.world.clone())
+    }
+
+    /// What the records of this task name.
+    pub fn provenance(&self) -> &Provenance {
+        &self.provenance
+    }
+
+    /// Wraps `teacher` so that every verdict goes to `path` with this task's provenance.
+    pub fn recorder<'a>(
+        &self,
+        teacher: Box<dyn psps::Teacher + 'a>,
+        path: &Path,
+    ) -> Result<Box<dyn psps::Teacher + 'a>, TaskError> {
+        super::recorder(&self.name, &self.provenance, teacher, path)
+    }
+}

@@ -1,0 +1,398 @@
+//! The task object: one per scene kind, loaded once from a scene file plus
+//! overrides, owning everything downstream of the file (the demonstration,
+//! the robot and the settled pile, the oracle, the one candidate factory, the
+//! provenance every record carries).
+//!
+//! Every command is a few lines over it, and so is the Python package:
+//!
+//! ```text
+//! scene file + Overrides --Task::from_scene--> Task
+//!   Task::demo / factory / candidate(delta)        the search's inputs (rad or px)
+//!   RiceTask::prechecker / pile / oracle           the pre-check, the settled pile, the scale oracle
+//!   Feeding2dTask::oracle                          the geometric oracle
+//!   Task::provenance / recorder(out)               what every record names, the verdict writer
+//! ```
+//!
+//! Units: delta and the channels in the scene's unit ([`Task::unit`]: `px`
+//! for feeding-2d, `rad` for rice-serving), times in s, masses in g.
+
+pub mod feeding2d;
+pub mod recreate;
+pub mod rice;
+
+use std::path::{Path, PathBuf};
+
+use psps::{CandidateFactory, Teacher, Trajectory};
+use psps_oracles::provenance::Provenance;
+use psps_oracles::verdicts::{RecordingTeacher, VerdictWriter};
+use serde::Serialize;
+
+pub use feeding2d::Feeding2dTask;
+pub use rice::{Pile, RiceTask, UrdfOverride};
+
+use crate::scene::Scene;
+
+/// Why a task cannot be built or used. Every message names the file, field
+/// or override (by its `psps` flag) that is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum TaskError {
+    /// An input is wrong: the scene file, the demonstration, the URDF, an
+    /// override (exit code 2 in the CLI).
+    #[error("{0}")]
+    Input(String),
+    /// A recorded setup cannot be re-created (a file is missing or its
+    /// content changed; exit code 2 in the CLI).
+    #[error("the recorded setup cannot be re-created: field `provenance.{field}`: {message}")]
+    Provenance {
+        /// The provenance field (`demo_hash`, `urdf_file`, `physics.rate_hz`, ...).
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The bench itself failed (exit code 3 in the CLI).
+    #[error("{context}: {message}")]
+    Internal {
+        /// What the task was doing.
+        context: String,
+        /// Why it failed.
+        message: String,
+    },
+}
+
+impl TaskError {
+    /// An input error from any error, its whole chain of causes in the message.
+    pub fn input(e: &dyn std::error::Error) -> Self {
+        TaskError::Input(chain(e))
+    }
+
+    /// An internal error with context.
+    pub fn internal(context: impl Into<String>, e: &dyn std::error::Error) -> Self {
+        TaskError::Internal {
+            context: context.into(),
+            message: chain(e),
+        }
+    }
+
+    /// Whether the error is the user's input (`Input`, `Provenance`), not the bench's.
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, TaskError::Internal { .. })
+    }
+}
+
+/// `e: cause: cause ...`, as `anyhow` prints `{:#}`.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
+}
+
+/// Where a demonstration came from (`summary.json` `demo`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum DemoSource {
+    /// Read from a file.
+    File {
+        /// The path as given.
+        path: String,
+    },
+    /// Drawn by the scene's generator.
+    Generated {
+        /// The seed.
+        seed: u64,
+    },
+}
+
+impl DemoSource {
+    /// The path, or `generated (seed S)`.
+    pub fn describe(&self) -> String {
+        match self {
+            DemoSource::File { path } => path.clone(),
+            DemoSource::Generated { seed } => format!("generated (seed {seed})"),
+        }
+    }
+}
+
+/// What a command changes about a scene file's setup. `None` everywhere
+/// (the default) is the scene as written.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// The demonstration file instead of the scene's `demo` (`--demo`).
+    pub demo: Option<PathBuf>,
+    /// feeding-2d: draw the demonstration from the scene's generator with
+    /// this seed (`--demo-seed`).
+    pub demo_seed: Option<u64>,
+    /// rice-serving: a robot model instead of the scene's `urdf` (`--urdf`).
+    pub urdf: Option<UrdfOverride>,
+    /// rice-serving: the whole physics section (a recorded setup), applied
+    /// before `physics_rate_hz` and `solver_iterations`.
+    pub physics: Option<psps_sim::rice::config::PhysicsConfig>,
+    /// rice-serving: physics steps per second (Hz, `--physics-rate`).
+    pub physics_rate_hz: Option<f64>,
+    /// rice-serving: rapier solver iterations per step (`--solver-iterations`).
+    pub solver_iterations: Option<usize>,
+    /// rice-serving: the food preset (a key of the scene's `food_presets`, `--food`).
+    pub food: Option<String>,
+    /// rice-serving: success iff the target bowl holds at least this
+    /// fraction of the demo's mass (in (0, 1]; default 0.5, `--threshold`).
+    pub threshold: Option<f64>,
+    /// rice-serving: the pile perturbation seed (0, the default: the settled
+    /// pile as is; `--seed`).
+    pub seed: Option<u64>,
+}
+
+/// A loaded task: the scene, the demonstration and everything built on them.
+pub enum Task {
+    /// The paper's 2D feeding world with the geometric oracle.
+    Feeding2d(Box<Feeding2dTask>),
+    /// Pepper serving rice in rapier3d with the scale oracle.
+    RiceServing(Box<RiceTask>),
+}
+
+impl Task {
+    /// Builds the task of a scene (read by [`crate::scene::load`]) named
+    /// `name` (its file stem), with `overrides` applied and candidates made
+    /// by `factory`. Overrides that the scene kind does not have are refused.
+    pub fn from_scene(
+        name: &str,
+        scene: Scene,
+        overrides: &Overrides,
+        factory: CandidateFactory,
+    ) -> Result<Self, TaskError> {
+        factory
+            .distance
+            .validate()
+            .map_err(|e| TaskError::Input(format!("--endpoint-weight: {}", e.message)))?;
+        Ok(match scene {
+            Scene::Feeding2d(s) => {
+                Task::Feeding2d(Box::new(Feeding2dTask::load(name, *s, overrides, factory)?))
+            }
+            Scene::RiceServing { path, config } => Task::RiceServing(Box::new(RiceTask::load(
+                name, &path, *config, overrides, factory,
+            )?)),
+        })
+    }
+
+    /// The scene's name (the file stem, e.g. `rice-serving`), used in records.
+    pub fn name(&self) -> &str {
+        match self {
+            Task::Feeding2d(t) => t.name(),
+            Task::RiceServing(t) => t.name(),
+        }
+    }
+
+    /// The scene kind (`feeding-2d`, `rice-serving`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Task::Feeding2d(_) => psps_sim::feeding2d::KIND,
+            Task::RiceServing(_) => crate::scene::RICE_SERVING,
+        }
+    }
+
+    /// The unit of delta and of the channels: `px` or `rad`.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Task::Feeding2d(_) => "px",
+            Task::RiceServing(_) => "rad",
+        }
+    }
+
+    /// The scene file.
+    pub fn scene_file(&self) -> &Path {
+        match self {
+            Task::Feeding2d(t) => t.scene_file(),
+            Task::RiceServing(t) => t.scene_file(),
+        }
+    }
+
+    /// The demonstration (channels in [`Self::unit`], times in s).
+    pub fn demo(&self) -> &Trajectory {
+        match self {
+            Task::Feeding2d(t) => t.demo(),
+            Task::RiceServing(t) => t.demo(),
+        }
+    }
+
+    /// Where the demonstration came from.
+    pub fn demo_source(&self) -> &DemoSource {
+        match self {
+            Task::Feeding2d(t) => t.demo_source(),
+            Task::RiceServing(t) => t.demo_source(),
+        }
+    }
+
+    /// The one candidate factory: search, pre-check, sweep and compare use it.
+    pub fn factory(&self) -> &CandidateFactory {
+        match self {
+            Task::Feeding2d(t) => t.factory(),
+            Task::RiceServing(t) => t.factory(),
+        }
+    }
+
+    /// The scene's default initial delta ([`Self::unit`]).
+    pub fn delta0(&self) -> f64 {
+        match self {
+            Task::Feeding2d(t) => t.scene().delta0,
+            Task::RiceServing(t) => t.config().delta0(),
+        }
+    }
+
+    /// The candidate for `delta` ([`Self::unit`], >= 0) with the base weights.
+    pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
+        candidate(self.factory(), self.demo(), delta)
+    }
+
+    /// What every record of this task names: scene, demo, URDF, physics,
+    /// food, threshold and pile seed.
+    pub fn provenance(&self) -> &Provenance {
+        match self {
+            Task::Feeding2d(t) => t.provenance(),
+            Task::RiceServing(t) => t.provenance(),
+        }
+    }
+
+    /// Wraps `teacher` so that every verdict is appended to `path` (created,
+    /// or truncated) as a JSON line with the candidate and this task's
+    /// provenance.
+    pub fn recorder<'a>(
+        &self,
+        teacher: Box<dyn Teacher + 'a>,
+        path: &Path,
+    ) -> Result<Box<dyn Teacher + 'a>, TaskError> {
+        recorder(self.name(), self.provenance(), teacher, path)
+    }
+}
+
+fn candidate(
+    factory: &CandidateFactory,
+    demo: &Trajectory,
+    delta: f64,
+) -> Result<Trajectory, TaskError> {
+    factory
+        .candidate(demo, delta)
+        .map_err(|e| TaskError::internal(format!("the candidate for delta = {delta}"), &e))
+}
+
+fn recorder<'a>(
+    name: &str,
+    provenance: &Provenance,
+    teacher: Box<dyn Teacher + 'a>,
+    path: &Path,
+) -> Result<Box<dyn Teacher + 'a>, TaskError> {
+    let w = VerdictWriter::create(path)
+        .map_err(|e| TaskError::internal(format!("creating {}", path.display()), &e))?;
+    Ok(Box::new(
+        RecordingTeacher::new(teacher, w, name).with_provenance(provenance.clone()),
+    ))
+}
+
+/// A file's absolute path (symbolic links resolved when it exists), for provenance.
+pub fn absolute(path: &Path) -> String {
+    std::fs::canonicalize(path)
+        .or_else(|_| std::path::absolute(path))
+        .unwrap_or_else(|_| path.to_path_buf())
+        .display()
+        .to_string()
+}
+
+/// FNV-1a hash of a file's bytes (16 hex digits), for provenance; `what`
+/// names the file in the error.
+pub fn file_hash(path: &Path, what: &str) -> Result<String, TaskError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| TaskError::Input(format!("{what} {}: {e}", path.display())))?;
+    Ok(psps_oracles::provenance::fnv1a_hex(&bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{load, Located};
+
+    /// The bundled rice-serving scene with `extra` lines inserted after
+    /// `kind` and its paths made absolute, in a fresh folder.
+    fn rice_scene(name: &str, extra: &str) -> Located {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(repo.join("scenes/rice-serving.toml")).unwrap();
+        let text = text
+            .replace(
+                "\"../assets/",
+                &format!("\"{}/", repo.join("assets").display()),
+            )
+            .replacen(
+                "kind = \"rice-serving\"\n",
+                &format!("kind = \"rice-serving\"\n{extra}"),
+                1,
+            );
+        assert!(text.contains(extra), "the scene's `kind` line moved");
+        let dir = std::env::temp_dir().join(format!("psps-task-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rice.toml");
+        std::fs::write(&path, text).unwrap();
+        Located {
+            path,
+            name: "rice".into(),
+        }
+    }
+
+    fn rice_task(loc: &Located, o: &Overrides) -> Result<Task, TaskError> {
+        Task::from_scene(
+            &loc.name,
+            load(loc).unwrap(),
+            o,
+            CandidateFactory::default(),
+        )
+    }
+
+    #[test]
+    fn a_rice_serving_scene_sets_delta0() {
+        let loc = rice_scene("delta0", "delta0 = 0.05\n");
+        let t = rice_task(&loc, &Overrides::default()).unwrap();
+        assert_eq!(t.delta0(), 0.05);
+        assert_eq!(t.unit(), "rad");
+        let bad = rice_scene("delta0-bad", "delta0 = -1.0\n");
+        let e = load(&bad).unwrap_err().to_string();
+        assert!(e.contains("`delta0`"), "{e}");
+    }
+
+    #[test]
+    fn the_threshold_is_validated_and_the_provenance_names_the_setup() {
+        let loc = rice_scene("provenance", "");
+        for t in [0.0, 1.5, f64::NAN] {
+            let o = Overrides {
+                threshold: Some(t),
+                ..Overrides::default()
+            };
+            let e = rice_task(&loc, &o).err().expect("refused");
+            assert!(
+                e.is_bad_input() && e.to_string().contains("--threshold"),
+                "{e}"
+            );
+        }
+        let o = Overrides {
+            threshold: Some(0.4),
+            seed: Some(3),
+            physics_rate_hz: Some(100.0),
+            ..Overrides::default()
+        };
+        let Task::RiceServing(t) = rice_task(&loc, &o).unwrap() else {
+            panic!("a rice task")
+        };
+        let p = t.provenance();
+        assert_eq!((p.threshold, p.pile_seed), (Some(0.4), Some(3)));
+        assert_eq!(p.physics.as_ref().unwrap().rate_hz, 100.0);
+        assert_eq!(p.demo_hash, t.demo().content_hash());
+        let urdf = std::fs::read(t.urdf_file()).unwrap();
+        assert_eq!(
+            p.urdf_hash.as_deref(),
+            Some(psps_oracles::provenance::fnv1a_hex(&urdf).as_str())
+        );
+        assert!(!p.urdf_given && !p.demo_given);
+        assert_eq!(t.with_seed(7).provenance().pile_seed, Some(7));
+        assert_eq!(t.perturb_seed(), Some(3));
+        assert_eq!(t.with_seed(0).perturb_seed(), None);
+    }
+}
