@@ -111,12 +111,32 @@ impl PrecheckArgs {
     }
 }
 
+/// The `psps precheck` flag of a [`PrecheckLimits`] field.
+fn limit_flag(field: &str) -> String {
+    match field {
+        "acceleration_limit" => "--accel-limit".into(),
+        "max_tip_deviation_cm" => "--max-tip-deviation".into(),
+        "sample_rate_hz" => "--sample-rate".into(),
+        f => format!("--{}", f.replace('_', "-")),
+    }
+}
+
 /// `psps precheck`: 0 safe, 1 unsafe; bad input is an error (exit 2).
 pub fn execute(args: &PrecheckArgs) -> Result<u8> {
     if args.delta.is_none() && args.traj.is_none() && !args.find_max {
         return Err(bad_input(
             "psps precheck: give --delta D, --traj FILE or --find-max",
         ));
+    }
+    // The limits before any work, blamed on their flags (not on the scene).
+    if let Err(precheck::PrecheckError::BadLimit { field, message }) = args.limits().validate() {
+        return Err(bad_input(format!("{}: {message}", limit_flag(field))));
+    }
+    if !(args.resolution.is_finite() && args.resolution > 0.0) {
+        return Err(bad_input(format!(
+            "--resolution: must be a finite number > 0 (rad), got {}",
+            args.resolution
+        )));
     }
     let factory = args.candidate.factory()?;
     let (loc, task) = crate::run_rice::load_task(

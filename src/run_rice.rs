@@ -147,78 +147,16 @@ pub fn execute(
     out_dir: crate::out_dir::OutDir,
     opts: &RiceOptions,
 ) -> Result<u8> {
-    let (scene, demo, source) = (task.scene(), task.demo(), task.demo_source());
+    let (demo, source) = (task.demo(), task.demo_source());
     out_dir.create()?;
     let out = out_dir.path().to_path_buf();
 
-    let c = scene.config();
-    println!(
-        "psps run: scene {} ({}), {}, demo {} ({} waypoints, {:.2} s)",
-        task.name(),
-        task.scene_file().display(),
-        args.urdf.describe(),
-        source.describe(),
-        demo.len(),
-        demo.duration()
-    );
-    println!(
-        "  {} grains of {} ({:.3} g each, {:.1} g in all); physics {} Hz, {} solver iterations; schedule delta0 = {} rad, growth {}, split {}; {} iterations; threshold {}% of the demo's mass{}",
-        c.particles.count,
-        c.food,
-        scene.grain_mass_g(),
-        scene.total_mass_g(),
-        c.physics.rate_hz,
-        c.physics.solver_iterations,
-        figures::fmt_delta(cfg.delta0),
-        cfg.growth,
-        cfg.split,
-        cfg.iterations,
-        task.threshold() * 100.0,
-        if opts.trials > 1 {
-            format!("; {} trials per candidate", opts.trials)
-        } else {
-            String::new()
-        }
-    );
+    print_setup(args, task, cfg, opts);
 
-    let mut precheck = None;
-    if opts.skip_precheck {
-        println!("  pre-check of delta0 skipped (--skip-precheck)");
-    } else {
-        let t = Instant::now();
-        // the robot the rollouts use (the scene's URDF or --urdf)
-        let pc = task
-            .prechecker(&psps_oracles::precheck::PrecheckLimits::default())
-            .map_err(|e| bad_input(format!("pre-check: {e}")))?;
-        // The task's one factory: the pre-checked candidate is the one executed first.
-        let cand = task.candidate(cfg.delta0)?;
-        let report = pc
-            .check(&cand)
-            .map_err(|e| bad_input(format!("pre-check: {e}")))?;
-        precheck = Some(PrecheckSummary {
-            delta: cfg.delta0,
-            candidate_id: report.candidate_id.clone(),
-            safe: report.safe,
-        });
-        if !report.safe {
-            eprintln!(
-                "pre-check of the delta0 = {} rad candidate FAILED: not running it (use --skip-precheck to run anyway; `psps precheck --scene {} --delta {}{}` for the report):",
-                cfg.delta0,
-                task.name(),
-                cfg.delta0,
-                args.candidate.flags()
-            );
-            for l in report.lines() {
-                eprintln!("  {l}");
-            }
-            return Ok(crate::exit::FAILURE);
-        }
-        println!(
-            "  pre-check of the delta0 = {} rad candidate: safe ({:.2} s)",
-            figures::fmt_delta(cfg.delta0),
-            t.elapsed().as_secs_f64()
-        );
-    }
+    let precheck = match precheck_delta0(args, task, cfg, opts)? {
+        Ok(p) => p,
+        Err(code) => return Ok(code),
+    };
 
     let Pile {
         settled,
@@ -364,7 +302,130 @@ pub fn execute(
         &outcome,
         wall + settle_wall,
     );
-    let attempts = oracle.attempts().to_vec();
+    let summary = rice_summary(
+        task,
+        base,
+        oracle.attempts().to_vec(),
+        &outcome,
+        demo_mass,
+        opts,
+        precheck,
+        settle_wall,
+    );
+    write_outputs(&out, &summary, &outcome, demo)?;
+    drop(oracle);
+    #[cfg(feature = "rerun")]
+    if let Some(r) = rec {
+        crate::rrd::close_target(r, &target)?;
+    }
+
+    print_result(&summary);
+    let target = out_dir.target().to_path_buf();
+    out_dir.commit()?;
+    println!("  wrote {}", target.display());
+    Ok(crate::exit::OK)
+}
+
+/// Prints what the run is about to do: the scene, robot, demo, food,
+/// physics, schedule and threshold.
+fn print_setup(args: &RunArgs, task: &RiceTask, cfg: &RunConfig, opts: &RiceOptions) {
+    let (scene, demo, source) = (task.scene(), task.demo(), task.demo_source());
+    let c = scene.config();
+    println!(
+        "psps run: scene {} ({}), {}, demo {} ({} waypoints, {:.2} s)",
+        task.name(),
+        task.scene_file().display(),
+        args.urdf.describe(),
+        source.describe(),
+        demo.len(),
+        demo.duration()
+    );
+    println!(
+        "  {} grains of {} ({:.3} g each, {:.1} g in all); physics {} Hz, {} solver iterations; schedule delta0 = {} rad, growth {}, split {}; {} iterations; threshold {}% of the demo's mass{}",
+        c.particles.count,
+        c.food,
+        scene.grain_mass_g(),
+        scene.total_mass_g(),
+        c.physics.rate_hz,
+        c.physics.solver_iterations,
+        figures::fmt_delta(cfg.delta0),
+        cfg.growth,
+        cfg.split,
+        cfg.iterations,
+        task.threshold() * 100.0,
+        if opts.trials > 1 {
+            format!("; {} trials per candidate", opts.trials)
+        } else {
+            String::new()
+        }
+    );
+}
+
+/// The safety pre-check of the delta0 candidate (the one the search executes
+/// first, made by the task's one factory): `Ok(Some(summary))` when it is
+/// safe, `Ok(None)` with --skip-precheck, `Err(exit code)` when it is unsafe
+/// (the report on stderr; nothing is run).
+fn precheck_delta0(
+    args: &RunArgs,
+    task: &RiceTask,
+    cfg: &RunConfig,
+    opts: &RiceOptions,
+) -> Result<std::result::Result<Option<PrecheckSummary>, u8>> {
+    if opts.skip_precheck {
+        println!("  pre-check of delta0 skipped (--skip-precheck)");
+        return Ok(Ok(None));
+    }
+    let t = Instant::now();
+    // the robot the rollouts use (the scene's URDF or --urdf)
+    let pc = task
+        .prechecker(&psps_oracles::precheck::PrecheckLimits::default())
+        .map_err(|e| bad_input(format!("pre-check: {e}")))?;
+    // The task's one factory: the pre-checked candidate is the one executed first.
+    let cand = task.candidate(cfg.delta0)?;
+    let report = pc
+        .check(&cand)
+        .map_err(|e| bad_input(format!("pre-check: {e}")))?;
+    let summary = PrecheckSummary {
+        delta: cfg.delta0,
+        candidate_id: report.candidate_id.clone(),
+        safe: report.safe,
+    };
+    if !report.safe {
+        eprintln!(
+            "pre-check of the delta0 = {} rad candidate FAILED: not running it (use --skip-precheck to run anyway; `psps precheck --scene {} --delta {}{}` for the report):",
+            cfg.delta0,
+            task.name(),
+            cfg.delta0,
+            args.candidate.flags()
+        );
+        for l in report.lines() {
+            eprintln!("  {l}");
+        }
+        return Ok(Err(crate::exit::FAILURE));
+    }
+    println!(
+        "  pre-check of the delta0 = {} rad candidate: safe ({:.2} s)",
+        figures::fmt_delta(cfg.delta0),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(Ok(Some(summary)))
+}
+
+/// `summary.json` of a finished rice-serving run: the common keys and the
+/// masses (a human's verdicts carry none: those of the rollout the person
+/// watched are taken), the rollouts and the pre-check.
+#[allow(clippy::too_many_arguments)]
+fn rice_summary(
+    task: &RiceTask,
+    base: Summary,
+    attempts: Vec<Attempt>,
+    outcome: &SearchOutcome,
+    demo_mass: f64,
+    opts: &RiceOptions,
+    precheck: Option<PrecheckSummary>,
+    settle_wall: f64,
+) -> RiceSummary {
+    let scene = task.scene();
     // A human's verdicts carry no masses: take them from the rollout the
     // person watched (same candidate, same iteration), if there was one.
     let watched = |r: &IterationRecord, key: &str| {
@@ -399,7 +460,7 @@ pub fn execute(
     let (sim_s, wall_s) = attempts.iter().fold((0.0, 0.0), |(a, b), x| {
         (a + x.summary.sim_time_s, b + x.summary.wall_time_s)
     });
-    let summary = RiceSummary {
+    RiceSummary {
         base,
         urdf: task.urdf_file().display().to_string(),
         demo_mass_g: demo_mass,
@@ -416,14 +477,11 @@ pub fn execute(
         precheck,
         settle_wall_time_s: settle_wall,
         realtime_factor: if wall_s > 0.0 { sim_s / wall_s } else { 0.0 },
-    };
-    write_outputs(&out, &summary, &outcome, demo)?;
-    drop(oracle);
-    #[cfg(feature = "rerun")]
-    if let Some(r) = rec {
-        crate::rrd::close_target(r, &target)?;
     }
+}
 
+/// The run's result in one line: bracket, learned delta, roughness, masses, time.
+fn print_result(summary: &RiceSummary) {
     let s = &summary.base;
     println!(
         "  bracket [{}, {}] rad; learned delta {}; roughness {:.4} -> {:.4} (x{:.1}); delivered {:.2} g (demo {:.2} g, threshold {:.2} g); {:.1} s",
@@ -438,10 +496,6 @@ pub fn execute(
         summary.threshold_g,
         s.wall_time_s
     );
-    let target = out_dir.target().to_path_buf();
-    out_dir.commit()?;
-    println!("  wrote {}", target.display());
-    Ok(crate::exit::OK)
 }
 
 fn write_outputs(

@@ -473,3 +473,23 @@ fn a_negative_precheck_delta_is_a_range_error() {
         assert!(!o.stderr.contains("unexpected argument"), "{}", o.stderr);
     }
 }
+
+/// A pre-check limit out of range is blamed on its flag, not on `--scene`,
+/// before the scene is loaded.
+#[test]
+fn precheck_limit_flags_are_named() {
+    let dir = tmp();
+    for (flag, value) in [
+        ("--max-penetration", "-1"),
+        ("--sample-rate", "0"),
+        ("--max-tip-speed", "nan"),
+        ("--accel-limit", "-5"),
+        ("--max-tip-deviation", "0"),
+        ("--position-margin", "inf"),
+    ] {
+        let o = psps(dir.path(), &["precheck", "--delta", "0.1", flag, value]);
+        assert_bad_input(&o, &[flag]);
+        assert!(!o.stderr.contains("--scene"), "{flag}: {}", o.stderr);
+        assert!(o.stdout.is_empty(), "{flag}: before any work: {}", o.stdout);
+    }
+}
