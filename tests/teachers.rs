@@ -540,11 +540,11 @@ fn lenient_on_rice_serving_judges_by_its_fraction() {
         &o,
         &["person.jsonl", "1 verdict(s) with a mass: at least 3"],
     );
-    let rj = verdict_lines(&d.path().join("fit/fitted_rejudged.jsonl"));
-    assert_eq!(rj.len(), 1);
-    assert_eq!(
-        rj[0]["measurements"]["target_mass_g"], v[0]["measurements"]["target_mass_g"],
-        "the same candidate on the same pile weighs the same"
+    // The run failed: it leaves nothing (its fitted_rejudged.jsonl was staged
+    // with the rest and removed with it).
+    assert!(
+        !d.path().join("fit").exists(),
+        "a failed run leaves no --out"
     );
 }
 

@@ -333,7 +333,7 @@ impl Setup {
     pub fn execute(&self, job: &ScanJob) -> std::result::Result<ScanOutcome, String> {
         match self {
             Setup::Feeding2d { scene, factory, .. } => {
-                let task = crate::sweep::exec::feeding2d_task(scene, job.seed, factory.clone())?;
+                let task = crate::sweep::exec::feeding2d_task(scene, job.seed, *factory)?;
                 let (demo, oracle) = (task.demo(), task.oracle());
                 let cand = task.candidate(job.delta).map_err(|e| e.to_string())?;
                 let v = oracle.verdict(&cand).map_err(|e| e.to_string())?;
