@@ -27,6 +27,7 @@ use psps::{Query, Teacher, TeacherError, Trajectory};
 use psps_oracles::agreement::{
     best_threshold, confusion_of, pair_records, Confusion, MassSample, ThresholdFit, ThresholdGrid,
 };
+use psps_oracles::measurements::Measurement;
 use psps_oracles::verdicts::{read_verdicts, VerdictRecord, VerdictWriter};
 use serde::Serialize;
 
@@ -350,7 +351,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
                     && !a
                         .iter()
                         .chain(&b)
-                        .any(|r| r.measurements.contains_key("demo_mass_g")) =>
+                        .any(|r| r.measurements.contains_key(Measurement::DemoMassG.key())) =>
                 {
                     weigh_demo(&mut rj, &args.mass_key)?
                 }
@@ -376,7 +377,7 @@ pub fn compare(args: &CompareArgs) -> Result<()> {
     } else if let Some(m) = a
         .iter()
         .chain(&b)
-        .find_map(|r| r.measurements.get("demo_mass_g").copied())
+        .find_map(|r| r.measurements.get(Measurement::DemoMassG.key()).copied())
     {
         (Some(m), Some("records".to_string()))
     } else {
@@ -883,7 +884,7 @@ mod tests {
             Verdict::failure("x")
         };
         if let Some(m) = mass {
-            v = v.with_measurement("target_mass_g", m);
+            v = v.with_measurement(Measurement::TargetMassG.key(), m);
         }
         VerdictRecord::new("feeding-2d", teacher, &q, &v, SystemTime::UNIX_EPOCH)
     }

@@ -16,6 +16,7 @@ use std::time::Duration;
 
 use anyhow::Result;
 use psps::IterationRecord;
+use psps_oracles::measurements::Measurement;
 use psps_sim::rerun_log::SEARCH_TIME;
 use rerun::{
     Color, LineStrips2D, RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, TextLog,
@@ -150,7 +151,7 @@ pub fn log_iteration(rec: &RecordingStream, r: &IterationRecord) {
     for (k, v) in &r.verdict.measurements {
         log(format!("search/measurements/{k}"), *v);
     }
-    if let Some(&th) = r.verdict.measurements.get("threshold_g") {
+    if let Some(&th) = r.verdict.measurements.get(Measurement::ThresholdG.key()) {
         let _ = log_threshold(rec, th);
     }
     let level = if r.verdict.success {

@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::Result;
 use psps::{IterationRecord, SearchOutcome, Teacher, Trajectory};
 use psps_oracles::human::{Presenter, RolloutPresenter};
+use psps_oracles::measurements::Measurement;
 use psps_oracles::scale::Attempt;
 use serde::Serialize;
 
@@ -428,35 +429,35 @@ fn rice_summary(
     let scene = task.scene();
     // A human's verdicts carry no masses: take them from the rollout the
     // person watched (same candidate, same iteration), if there was one.
-    let watched = |r: &IterationRecord, key: &str| {
+    let watched = |r: &IterationRecord, m: Measurement| {
         let id = r.candidate.content_hash();
         attempts
             .iter()
             .rev()
             .find(|a| a.iteration == Some(r.iteration) && a.candidate_id == id)
-            .map(|a| match key {
-                "scale_reading_g" => a.summary.scale_target_g,
+            .map(|a| match m {
+                Measurement::ScaleReadingG => a.summary.scale_target_g,
                 _ => a.summary.target_mass_g,
             })
     };
-    let mass_of = |r: &IterationRecord, key: &str| {
-        crate::task::rice::measured(r, key)
-            .or_else(|| watched(r, key))
+    let mass_of = |r: &IterationRecord, m: Measurement| {
+        m.of(&r.verdict.measurements)
+            .or_else(|| watched(r, m))
             .unwrap_or(f64::NAN)
     };
     let masses: Vec<f64> = outcome
         .history
         .iter()
-        .map(|r| mass_of(r, "target_mass_g"))
+        .map(|r| mass_of(r, Measurement::TargetMassG))
         .collect();
     let readings: Vec<f64> = outcome
         .history
         .iter()
-        .map(|r| mass_of(r, "scale_reading_g"))
+        .map(|r| mass_of(r, Measurement::ScaleReadingG))
         .collect();
     let learned_mass = outcome
         .best_record()
-        .map_or(demo_mass, |r| mass_of(r, "target_mass_g"));
+        .map_or(demo_mass, |r| mass_of(r, Measurement::TargetMassG));
     let (sim_s, wall_s) = attempts.iter().fold((0.0, 0.0), |(a, b), x| {
         (a + x.summary.sim_time_s, b + x.summary.wall_time_s)
     });

@@ -384,14 +384,11 @@ impl Setup {
                         demo,
                     })
                     .map_err(|e| e.to_string())?;
-                let m = |k: &str| {
-                    v.measurements
-                        .get(k)
-                        .copied()
-                        .ok_or_else(|| format!("the scale oracle's verdict lacks `{k}`"))
-                };
-                let (target, demo_g) = (m("target_mass_g")?, m("demo_mass_g")?);
-                let valid = m("valid")? > 0.5;
+                let measured =
+                    psps_oracles::measurements::RolloutMeasurements::read(&v.measurements)
+                        .map_err(|e| e.to_string())?;
+                let (target, demo_g) = (measured.target_mass_g, measured.demo_mass_g);
+                let valid = measured.valid;
                 Ok(ScanOutcome {
                     target_g: Some(target),
                     demo_g: Some(demo_g),

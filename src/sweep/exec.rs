@@ -9,6 +9,8 @@ use psps::{
 };
 use std::collections::BTreeMap;
 
+use psps_oracles::measurements::Measurement;
+
 use super::grid::{FeedbackKind, RunSpec, ScheduleKind};
 use super::store::RunOutcome;
 use super::Executor;
@@ -255,7 +257,7 @@ fn rice_run(
         super::teacher::judged_search(spec, demo, cfg, schedule.as_mut(), &mut oracle)?;
     let mass = outcome
         .best_record()
-        .and_then(|r| crate::task::rice::measured(r, "target_mass_g"))
+        .and_then(|r| Measurement::TargetMassG.of(&r.verdict.measurements))
         .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
     Ok(RunOutcome {
         true_success: truly,

@@ -312,13 +312,3 @@ impl RiceTask {
         super::recorder(&self.name, &self.provenance, teacher, path)
     }
 }
-
-/// A verdict's measurement `key` (e.g. `target_mass_g`, g): the mean over
-/// trials (`<key>_mean`, set by repeated trials) when present, else the
-/// single value.
-pub fn measured(r: &psps::IterationRecord, key: &str) -> Option<f64> {
-    let m = &r.verdict.measurements;
-    m.get(&format!("{key}_mean"))
-        .or_else(|| m.get(key))
-        .copied()
-}
