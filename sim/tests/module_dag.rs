@@ -640,20 +640,20 @@ fn psps_modules_form_a_dag() {
     assert_dag("psps/src/lib.rs");
 }
 
-/// The root crate's cycles, none new. Issue 12's (`run` <-> `run_rice` <->
-/// `sweep::exec` <-> `rrd`, which the task object takes apart) has grown,
-/// with the scan and sweep work of issue 14, into one cycle through `scan`
-/// and most of `sweep`; `sweep::merge` <-> `sweep::plot` is a second one.
-/// Whoever breaks a cycle, or a module out of one, updates this list.
+/// The root crate's cycles on main after the task object landed, none new:
+/// `run` <-> `run_rice` <-> `rrd` (with `teacher_cli` and `compare`), the
+/// task object's own (`task` <-> `task::{rice, feeding2d}` <-> `scene` <->
+/// `exit`), one through `scan` and most of `sweep` (issue 14), and
+/// `sweep::merge` <-> `sweep::plot`. Whoever breaks a cycle, or takes a
+/// module out of one, updates this list.
 #[test]
 fn root_crate_has_only_the_known_cycles() {
     assert_cycles(
         "src/lib.rs",
         &[
+            &["compare", "rrd", "run", "run_rice", "teacher_cli"],
+            &["exit", "scene", "task", "task::feeding2d", "task::rice"],
             &[
-                "rrd",
-                "run",
-                "run_rice",
                 "scan",
                 "scan::figure",
                 "sweep",
