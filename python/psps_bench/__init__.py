@@ -5,6 +5,8 @@ converts types. Units: times in s, joint values in rad (rice-serving) or px (fee
 
 - ``Trajectory``: waypoints to and from numpy arrays and the CLI's CSV / JSON files.
 - ``smooth(demo, delta)``: the inner step, bit for bit ``psps smooth``.
+- ``RiceServing(...)``, ``FeedingTwoD(...)``: the tasks (scene, demo, oracle); ``.rollout``,
+  ``.judge``, ``.precheck`` with the GIL released.
 - ``search(teacher, demo, ...)``: Algorithm 1 with a Python teacher and, if you like, your own schedule.
 - ``run(scene, out=dir, **flags)``: ``psps run`` itself, its records in ``dir``.
 - ``load_run(dir)``, ``load_sweep(dir)``: what ``psps run`` / ``psps sweep`` wrote, read back.
@@ -13,7 +15,9 @@ converts types. Units: times in s, joint values in rad (rice-serving) or px (fee
 from ._native import (
     Bracket,
     Candidate,
+    FeedingTwoD,
     Query,
+    RiceServing,
     Trajectory,
     Verdict,
     __version__,
@@ -25,7 +29,9 @@ from .records import load_run, load_sweep, run
 __all__ = [
     "Bracket",
     "Candidate",
+    "FeedingTwoD",
     "Query",
+    "RiceServing",
     "Trajectory",
     "Verdict",
     "__version__",

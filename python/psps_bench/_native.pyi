@@ -127,6 +127,65 @@ class ScheduleProtocol(Protocol):
 TeacherResult = Union[bool, Tuple[bool, Sequence[float]], Verdict]
 TeacherCallable = Callable[[Trajectory, Query], TeacherResult]
 
+class RiceServing:
+    """Pepper serving rice in rapier3d, judged by the scale oracle (rad, s, m, g)."""
+
+    def __init__(
+        self,
+        scene: str = "rice-serving",
+        demo: _Path | None = None,
+        urdf: _Path | None = None,
+        physics_rate: float | None = None,
+        food: str | None = None,
+        seed: int = 0,
+        threshold: float = 0.5,
+        solver_iterations: int | None = None,
+        smoother: Literal["spline", "discrete"] = "spline",
+        endpoint_weight: float = 1000.0,
+    ) -> None: ...
+    @property
+    def demo(self) -> Trajectory: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def scene_file(self) -> str: ...
+    @property
+    def delta0(self) -> float: ...
+    @property
+    def threshold(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def unit(self) -> str: ...
+    def candidate(self, delta: float) -> Trajectory: ...
+    def rollout(self, traj: Trajectory, seed: int = 0) -> dict[str, Any]: ...
+    def judge(self, traj: Trajectory) -> Verdict: ...
+    def precheck(self, traj_or_delta: Trajectory | float) -> dict[str, Any]: ...
+
+class FeedingTwoD:
+    """The paper's 2D world judged by the geometric oracle (px, s)."""
+
+    def __init__(
+        self,
+        scene: str = "feeding-2d",
+        demo: _Path | None = None,
+        demo_seed: int | None = None,
+        smoother: Literal["spline", "discrete"] = "spline",
+        endpoint_weight: float = 1000.0,
+    ) -> None: ...
+    @property
+    def demo(self) -> Trajectory: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def scene_file(self) -> str: ...
+    @property
+    def delta0(self) -> float: ...
+    @property
+    def unit(self) -> str: ...
+    def candidate(self, delta: float) -> Trajectory: ...
+    def judge(self, traj: Trajectory) -> Verdict: ...
+
 def smooth(
     demo: Trajectory,
     delta: float,
@@ -134,8 +193,8 @@ def smooth(
     endpoint_weight: float = 1000.0,
 ) -> Candidate: ...
 def search(
-    teacher: TeacherCallable,
-    demo: Trajectory,
+    teacher: TeacherCallable | RiceServing | FeedingTwoD,
+    demo: Trajectory | None = None,
     schedule: Literal["paper", "pbisect"] | ScheduleProtocol | None = None,
     iterations: int = 6,
     delta0: float | None = None,
@@ -144,8 +203,8 @@ def search(
     feedback: Literal["none", "temporal"] = "none",
     feedback_window: float = ...,
     feedback_gain: float = ...,
-    smoother: Literal["spline", "discrete"] = "spline",
-    endpoint_weight: float = 1000.0,
+    smoother: Literal["spline", "discrete"] | None = None,
+    endpoint_weight: float | None = None,
 ) -> dict[str, Any]: ...
 def read_verdicts(path: _Path) -> str: ...
 def read_sweep(dir: _Path) -> tuple[str, str]: ...

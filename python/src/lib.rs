@@ -9,6 +9,7 @@ mod records;
 mod run;
 mod search;
 mod smooth;
+mod tasks;
 mod traj;
 
 /// The extension module.
@@ -19,6 +20,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<search::PyVerdict>()?;
     m.add_class::<search::PyQuery>()?;
     m.add_class::<search::Bracket>()?;
+    m.add_class::<tasks::RiceServing>()?;
+    m.add_class::<tasks::FeedingTwoD>()?;
     m.add_function(wrap_pyfunction!(smooth::smooth, m)?)?;
     m.add_function(wrap_pyfunction!(search::search, m)?)?;
     m.add_function(wrap_pyfunction!(records::read_verdicts, m)?)?;

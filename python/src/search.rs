@@ -514,12 +514,12 @@ impl AnySchedule {
 /// `feedback_gain`). Bad input raises ValueError with the CLI's message; an exception in a
 /// callback propagates unchanged.
 #[pyfunction]
-#[pyo3(signature = (teacher, demo, schedule = None, iterations = psps::search::DEFAULT_ITERATIONS, delta0 = None, growth = psps::schedule::DEFAULT_GROWTH, split = psps::schedule::DEFAULT_SPLIT, feedback = "none", feedback_window = psps::feedback::DEFAULT_WINDOW_S, feedback_gain = psps::feedback::DEFAULT_GAIN, smoother = "spline", endpoint_weight = psps::distance::DEFAULT_ENDPOINT_WEIGHT))]
+#[pyo3(signature = (teacher, demo = None, schedule = None, iterations = psps::search::DEFAULT_ITERATIONS, delta0 = None, growth = psps::schedule::DEFAULT_GROWTH, split = psps::schedule::DEFAULT_SPLIT, feedback = "none", feedback_window = psps::feedback::DEFAULT_WINDOW_S, feedback_gain = psps::feedback::DEFAULT_GAIN, smoother = None, endpoint_weight = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn search<'py>(
     py: Python<'py>,
     teacher: &Bound<'py, PyAny>,
-    demo: Py<PyTrajectory>,
+    demo: Option<Py<PyTrajectory>>,
     schedule: Option<&Bound<'py, PyAny>>,
     iterations: usize,
     delta0: Option<f64>,
@@ -528,10 +528,26 @@ pub fn search<'py>(
     feedback: &str,
     feedback_window: f64,
     feedback_gain: f64,
-    smoother: &str,
-    endpoint_weight: f64,
+    smoother: Option<&str>,
+    endpoint_weight: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let Some(delta0) = delta0 else {
+    let task = TaskTeacher::of(teacher);
+    if task.is_some() && (smoother.is_some() || endpoint_weight.is_some()) {
+        return Err(errors::bad_input(
+            "smoother / endpoint_weight: a task makes its own candidates; give them to the task (RiceServing(smoother=..., endpoint_weight=...))",
+        ));
+    }
+    let factory = match &task {
+        Some(t) => t.factory(),
+        None => psps::CandidateFactory {
+            smoother: smoother_kind(smoother.unwrap_or("spline"))?,
+            distance: psps::DistanceConfig {
+                endpoint_weight: endpoint_weight.unwrap_or(psps::distance::DEFAULT_ENDPOINT_WEIGHT),
+                ..psps::DistanceConfig::default()
+            },
+        },
+    };
+    let Some(delta0) = delta0.or(task.as_ref().map(|t| t.delta0())) else {
         return Err(errors::bad_input(
             "--delta0: give the first delta (rad or px, > 0): a Python teacher has no scene to take it from",
         ));
@@ -542,29 +558,115 @@ pub fn search<'py>(
         growth,
         split,
         feedback: self::feedback(feedback, feedback_window, feedback_gain)?,
-        smoother: smoother_kind(smoother)?,
-        endpoint_weight,
+        smoother: factory.smoother,
+        endpoint_weight: factory.distance.endpoint_weight,
     };
     cfg.search_config()
         .validate()
         .map_err(|e| errors::to_py(flag_error(e)))?;
     cfg.schedule().map_err(errors::to_py)?;
-    if !teacher.is_callable() {
+    if task.is_none() && !teacher.is_callable() {
         return Err(errors::bad_input(format!(
-            "teacher: expected a callable (candidate, query) -> bool | (bool, failure_times) | Verdict, got {}",
+            "teacher: expected a task (RiceServing, FeedingTwoD) or a callable (candidate, query) -> bool | (bool, failure_times) | Verdict, got {}",
             teacher.repr()?
         )));
     }
+    let demo = match (demo, &task) {
+        (Some(d), _) => d,
+        (None, Some(t)) => Py::new(py, PyTrajectory::new(t.demo().clone()))?,
+        (None, None) => {
+            return Err(errors::bad_input(
+                "demo: give the demonstration (a Trajectory): a Python teacher has no scene to take it from",
+            ))
+        }
+    };
     let demo_traj = demo.get().inner.clone();
     let default = pyo3::types::PyString::new(py, "paper");
     let mut sched = AnySchedule::new(schedule.unwrap_or(&default), &cfg, &demo_traj)?;
-    let mut t = CallableTeacher::new(teacher, demo);
     let sc = cfg.search_config();
-    let r = py.detach(|| psps::search(&demo_traj, &sc, sched.as_dyn(), &mut t, &mut |_| {}));
-    if let Some(e) = t.error.take().or_else(|| sched.take_error()) {
+    let (r, teacher_name) = match task {
+        Some(t) => {
+            let r = py.detach(|| t.search(&demo_traj, &sc, sched.as_dyn()))?;
+            (r, t.teacher_name())
+        }
+        None => {
+            let mut t = CallableTeacher::new(teacher, demo);
+            let r =
+                py.detach(|| psps::search(&demo_traj, &sc, sched.as_dyn(), &mut t, &mut |_| {}));
+            if let Some(e) = t.error.take() {
+                return Err(e);
+            }
+            (r, t.name())
+        }
+    };
+    if let Some(e) = sched.take_error() {
         return Err(e);
     }
-    let names = (sched.as_dyn().name(), t.name());
+    let schedule_name = sched.as_dyn().name();
     let o = r.map_err(|e| errors::to_py(e.into()))?;
-    outcome_dict(py, &o, &names.0, &names.1)
+    outcome_dict(py, &o, &schedule_name, &teacher_name)
+}
+
+/// A task as the teacher: its oracle judges (the scale oracle, or the 2D geometric oracle).
+enum TaskTeacher<'a> {
+    Rice(&'a psps_bench::task::RiceTask),
+    TwoD(&'a psps_bench::task::Feeding2dTask),
+}
+
+impl<'a> TaskTeacher<'a> {
+    fn of(obj: &'a Bound<'_, PyAny>) -> Option<Self> {
+        if let Ok(t) = obj.cast::<crate::tasks::RiceServing>() {
+            return Some(Self::Rice(&t.get().task));
+        }
+        obj.cast::<crate::tasks::FeedingTwoD>()
+            .ok()
+            .map(|t| Self::TwoD(&t.get().task))
+    }
+
+    fn factory(&self) -> psps::CandidateFactory {
+        match self {
+            Self::Rice(t) => *t.factory(),
+            Self::TwoD(t) => *t.factory(),
+        }
+    }
+
+    fn delta0(&self) -> f64 {
+        match self {
+            Self::Rice(t) => crate::tasks::rice_delta0(t),
+            Self::TwoD(t) => crate::tasks::feeding2d_delta0(t),
+        }
+    }
+
+    fn demo(&self) -> &Trajectory {
+        match self {
+            Self::Rice(t) => t.demo(),
+            Self::TwoD(t) => t.demo(),
+        }
+    }
+
+    fn teacher_name(&self) -> String {
+        match self {
+            Self::Rice(_) => "scale".into(),
+            Self::TwoD(_) => "oracle-2d".into(),
+        }
+    }
+
+    /// The search with the task's oracle (built here, on the search's thread).
+    fn search(
+        &self,
+        demo: &Trajectory,
+        cfg: &psps::SearchConfig,
+        schedule: &mut dyn Schedule,
+    ) -> PyResult<Result<SearchOutcome, psps::SearchError>> {
+        Ok(match self {
+            Self::Rice(t) => {
+                let mut o = t.oracle().map_err(crate::tasks::task_err)?;
+                psps::search(demo, cfg, schedule, &mut o, &mut |_| {})
+            }
+            Self::TwoD(t) => {
+                let mut o = t.oracle();
+                psps::search(demo, cfg, schedule, &mut o, &mut |_| {})
+            }
+        })
+    }
 }
