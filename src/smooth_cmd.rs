@@ -93,8 +93,11 @@ pub fn smooth(
             demo_costs[1]
         )));
     }
-    let w = psps::weights(demo.times(), &dcfg);
-    let (cand, sm) = psps::candidate(demo, delta, &w, smoother)
+    // The one candidate factory, as run, precheck, sweep and scan make candidates.
+    let factory = psps::CandidateFactory::new(smoother, dcfg)
+        .map_err(|e| bad_input(format!("--endpoint-weight: {}", e.message)))?;
+    let (cand, sm) = factory
+        .candidate_with(demo, delta, &factory.weights(demo))
         .map_err(|e| internal(format!("smoothing {source}"), e))?;
     let budget = psps::budget(delta, demo.len());
     let cand_costs = [SplineRoughness.cost(&cand), FdRoughness.cost(&cand)];
