@@ -5,11 +5,11 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::Args;
-use psps::Trajectory;
-use psps_oracles::geometric::GeometricOracle;
+use psps::{Query, Teacher, Trajectory};
 
-use crate::exit::{self, bad_input, internal};
-use crate::scene::{self, Scene};
+use crate::exit::{self, bad_input};
+use crate::scene;
+use crate::task::{Overrides, Task};
 
 /// `psps judge`'s flags.
 #[derive(Debug, Clone, Args)]
@@ -23,29 +23,55 @@ pub struct JudgeArgs {
     pub trajectory: PathBuf,
 }
 
-/// `psps judge`.
+/// `psps judge`: the scene's task judges the trajectory with its oracle
+/// (feeding-2d: the geometric oracle; rice-serving: the scale oracle on the
+/// settled pile against the scene's demo, threshold 0.5).
 pub fn execute(args: &JudgeArgs) -> Result<u8> {
     let loc = scene::locate(&args.scene)?;
-    match scene::load(&loc)? {
-        Scene::Feeding2d(s) => {
-            let traj = Trajectory::read(&args.trajectory)?;
-            let v = GeometricOracle::new(s.world.clone())
-                .verdict(&traj)
-                .map_err(|e| bad_input(format!("{}: {e}", args.trajectory.display())))?;
-            println!(
-                "{}: {}: {}",
-                args.trajectory.display(),
-                if v.success { "success" } else { "FAILURE" },
-                v.reason
-            );
-            for (k, x) in &v.measurements {
-                println!("  {k} = {x}");
+    let scene = scene::load(&loc)?;
+    let traj = Trajectory::read(&args.trajectory)?;
+    let shown = args.trajectory.display().to_string();
+    let task = Task::from_scene(
+        &loc.name,
+        scene,
+        &Overrides::default(),
+        psps::CandidateFactory::default(),
+    )?;
+    let v = match &task {
+        Task::Feeding2d(t) => t
+            .oracle()
+            .verdict(&traj)
+            .map_err(|e| bad_input(format!("{shown}: {e}")))?,
+        Task::RiceServing(t) => {
+            if traj.names() != t.demo().names() {
+                return Err(bad_input(format!(
+                    "{shown}: channels [{}], but the scene {} drives [{}]",
+                    traj.names().join(", "),
+                    loc.name,
+                    t.demo().names().join(", ")
+                )));
             }
-            Ok(if v.success { exit::OK } else { exit::FAILURE })
+            let mut oracle = t.oracle()?;
+            oracle
+                .demo_mass_g(t.perturb_seed())
+                .map_err(|e| bad_input(format!("{}: the demo: {e}", loc.path.display())))?;
+            oracle
+                .judge(&Query {
+                    iteration: 0,
+                    delta: 0.0,
+                    candidate: &traj,
+                    demo: t.demo(),
+                })
+                .map_err(|e| bad_input(format!("{shown}: {e}")))?
         }
-        Scene::RiceServing { path, .. } => Err(internal(
-            format!("--scene {}", path.display()),
-            anyhow::anyhow!("judging rice-serving trajectories is not wired into this build yet"),
-        )),
+    };
+    println!(
+        "{shown}: {}: {}",
+        if v.success { "success" } else { "FAILURE" },
+        v.reason
+    );
+    for (k, x) in &v.measurements {
+        println!("  {k} = {x}");
     }
+    Ok(if v.success { exit::OK } else { exit::FAILURE })
 }

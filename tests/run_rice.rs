@@ -212,3 +212,46 @@ fn precheck_sees_bit_for_bit_the_candidate_the_run_executes() {
         assert_eq!(executed["candidate_id"].as_str(), Some(want_id), "{name}");
     }
 }
+
+/// `psps judge` on a rice-serving scene: the task's scale oracle weighs the
+/// demo and judges the trajectory (the demo itself succeeds: it delivers all
+/// of its own mass); a trajectory of other channels is bad input.
+#[test]
+fn judge_on_rice_serving_weighs_the_trajectory_with_the_scale_oracle() {
+    let d = crate::util::tmp();
+    let scene = crate::util::reduced_scene(d.path(), 1000);
+    let demo = crate::util::repo().join("assets/demos/rice-serving.csv");
+    let o = crate::util::psps(
+        d.path(),
+        &[
+            "judge",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--trajectory",
+            demo.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    assert!(o.stdout.contains(": success:"), "{}", o.stdout);
+    let mass = |key: &str| -> f64 {
+        o.stdout
+            .lines()
+            .find_map(|l| l.trim().strip_prefix(&format!("{key} = ")))
+            .unwrap_or_else(|| panic!("{key} missing: {}", o.stdout))
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(mass("target_mass_g"), mass("demo_mass_g"));
+    let two_d = crate::util::write(d.path(), "xy.csv", "t,x,y\n0,1,2\n1,2,3\n2,3,4\n3,4,5\n");
+    let o = crate::util::psps(
+        d.path(),
+        &[
+            "judge",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--trajectory",
+            two_d.to_str().unwrap(),
+        ],
+    );
+    crate::util::assert_bad_input(&o, &["xy.csv", "channels"]);
+}
