@@ -119,7 +119,7 @@ pub fn build_oracle(task: Task) -> Result<Rejudge> {
         Task::RiceServing(task) => {
             let path = task.scene_file().to_path_buf();
             let t = std::time::Instant::now();
-            let mut oracle = task.oracle()?.with_hook(Box::new(|a, _| {
+            let oracle = task.oracle()?.with_hook(Box::new(|a, _| {
                 if let Some(i) = a.iteration {
                     eprintln!(
                         "compare: re-judged iteration {} (delta {}): {:.2} g in the target, {}",
@@ -130,22 +130,37 @@ pub fn build_oracle(task: Task) -> Result<Rejudge> {
                     );
                 }
             }));
-            let demo_mass = oracle
-                .demo_mass_g(task.perturb_seed())
-                .map_err(|e| bad_input(format!("{}: the demo: {e}", path.display())))?;
+            let r = Rejudge::rice(&task, oracle, &path.display().to_string())?;
             eprintln!(
-                "compare: {}: pile settled and demo weighed ({demo_mass:.2} g) in {:.1} s; re-judging at {:.0}% of it",
+                "compare: {}: pile settled and demo weighed ({:.2} g) in {:.1} s; re-judging at {:.0}% of it",
                 path.display(),
+                r.demo_mass_g.unwrap_or(f64::NAN),
                 t.elapsed().as_secs_f64(),
                 task.threshold() * 100.0
             );
-            Ok(Rejudge {
-                provenance: task.provenance().clone(),
-                teacher: Box::new(oracle),
-                demo: task.demo().clone(),
-                demo_mass_g: Some(demo_mass),
-            })
+            Ok(r)
         }
+    }
+}
+
+impl Rejudge {
+    /// Re-judging on a rice-serving task with `oracle` (the task's scale
+    /// oracle, on its pile or a copy): the demo weighed once; a demo that
+    /// cannot be weighed is bad input, `context: the demo: ...`.
+    pub fn rice(
+        task: &crate::task::RiceTask,
+        mut oracle: psps_oracles::scale::ScaleOracle<'static>,
+        context: &str,
+    ) -> Result<Self> {
+        let demo_mass = oracle
+            .demo_mass_g(task.perturb_seed())
+            .map_err(|e| bad_input(format!("{context}: the demo: {e}")))?;
+        Ok(Rejudge {
+            provenance: task.provenance().clone(),
+            teacher: Box::new(oracle),
+            demo: task.demo().clone(),
+            demo_mass_g: Some(demo_mass),
+        })
     }
 }
 

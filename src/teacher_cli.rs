@@ -176,18 +176,7 @@ pub fn rice_rejudger(
     settled: Option<psps_sim::rice::SettledScene>,
 ) -> Result<crate::compare::Rejudge> {
     let settled = settled.ok_or_else(|| internal("fitted teacher", anyhow::anyhow!("no pile")))?;
-    let mut oracle = task.oracle_on(settled)?;
-    let demo_mass_g = Some(
-        oracle
-            .demo_mass_g(task.perturb_seed())
-            .map_err(|e| bad_input(format!("fitted teacher: the demo: {e}")))?,
-    );
-    Ok(crate::compare::Rejudge {
-        provenance: task.provenance().clone(),
-        teacher: Box::new(oracle),
-        demo: task.demo().clone(),
-        demo_mass_g,
-    })
+    crate::compare::Rejudge::rice(task, task.oracle_on(settled)?, "fitted teacher")
 }
 
 /// Wraps `oracle` as `--teacher` asks, recording every verdict to
