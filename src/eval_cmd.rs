@@ -10,6 +10,7 @@ use psps::Trajectory;
 use psps_sim::rice::RolloutOptions;
 
 use crate::exit::{bad_input, internal};
+use crate::recorder::RerunTarget;
 
 /// `psps eval`'s flags.
 #[derive(Debug, Clone, Args)]
@@ -71,33 +72,21 @@ pub fn execute(args: &EvalArgs) -> Result<u8> {
         eprintln!("psps eval: warning: {w}");
     }
     let settled = task.pile()?.settled;
-    #[cfg(feature = "rerun")]
-    let rec = match &args.rerun {
-        Some(p) => Some(crate::rrd::open(p, "psps_eval")?),
-        None => None,
-    };
-    #[cfg(not(feature = "rerun"))]
-    if args.rerun.is_some() {
-        return Err(bad_input(
-            "--rerun: this build has no rerun support (feature `rerun`)",
-        ));
-    }
+    let target = args
+        .rerun
+        .clone()
+        .map_or(RerunTarget::Off, RerunTarget::File);
+    let rec = crate::recorder::open(&target, "psps_eval")?;
     let opts = RolloutOptions {
         attempt: "eval".into(),
         perturb_seed: task.perturb_seed(),
         ..RolloutOptions::default()
     };
-    #[cfg(feature = "rerun")]
-    let mut observer = psps_sim::rerun_log::RerunObserver::new(rec.as_ref());
-    #[cfg(not(feature = "rerun"))]
-    let mut observer = psps_sim::rice::NoObserver;
-    let record = psps_sim::rice::rollout_observed(&settled, &traj, &opts, &mut observer)
+    let mut observer = rec.rollout_observer();
+    let record = psps_sim::rice::rollout_observed(&settled, &traj, &opts, observer.as_mut())
         .map_err(|e| bad_input(format!("{shown}: {e}")))?;
     drop(observer);
-    #[cfg(feature = "rerun")]
-    if let (Some(r), Some(p)) = (rec, &args.rerun) {
-        crate::rrd::close(r, p)?;
-    }
+    rec.close()?;
     let s = record.summary();
     if args.json {
         let mut json =

@@ -17,6 +17,7 @@ pub mod figures_rice;
 pub mod judge_cmd;
 pub mod out_dir;
 pub mod precheck_cmd;
+pub mod recorder;
 #[cfg(feature = "rerun")]
 pub mod rrd;
 pub mod run;

@@ -7,7 +7,7 @@
 //! (`psps_sim::rerun_log::send_blueprint`).
 //!
 //! Never spawns a viewer. It connects to one only when asked (`--rerun
-//! connect`, [`open_target`]), after checking that something listens there;
+//! connect`, [`connect`]), after checking that something listens there;
 //! otherwise the file is for `rerun FILE` later. The footer is written when
 //! the last handle drops ([`close`]).
 
@@ -24,36 +24,17 @@ use rerun::{
 };
 
 use crate::exit::{bad_input, internal};
-use crate::run::RerunTarget;
 
-/// How long [`close_target`] waits for a live viewer to take the last data.
+/// How long [`close_viewer`] waits for a live viewer to take the last data.
 const VIEWER_FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// Opens the recording `--rerun` asks for (`None` for `off`); `app` is the
-/// rerun application id.
-pub fn open_target(target: &RerunTarget, app: &'static str) -> Result<Option<RecordingStream>> {
-    match target {
-        RerunTarget::Off => Ok(None),
-        RerunTarget::File(p) => open(p, app).map(Some),
-        RerunTarget::Connect(url) => connect(url, app).map(Some),
+/// Gives a live viewer up to 10 s to take the last data, then closes the
+/// stream; a warning if it did not (the run's results are on disk either way).
+pub fn close_viewer(rec: RecordingStream, url: &str) {
+    if let Err(e) = rec.flush_with_timeout(VIEWER_FLUSH_TIMEOUT) {
+        eprintln!("warning: the rerun viewer at {url} did not take all the data: {e}");
     }
-}
-
-/// Closes a recording opened by [`open_target`]: a file gets its footer; a
-/// live viewer gets up to 10 s to take the rest, then a warning (the run's
-/// results are on disk either way).
-pub fn close_target(rec: RecordingStream, target: &RerunTarget) -> Result<()> {
-    match target {
-        RerunTarget::File(p) => close(rec, p),
-        RerunTarget::Connect(url) => {
-            if let Err(e) = rec.flush_with_timeout(VIEWER_FLUSH_TIMEOUT) {
-                eprintln!("warning: the rerun viewer at {url} did not take all the data: {e}");
-            }
-            drop(rec);
-            Ok(())
-        }
-        RerunTarget::Off => Ok(()),
-    }
+    drop(rec);
 }
 
 /// `host:port` of a viewer URL `rerun+http://HOST:PORT/proxy` (also

@@ -279,32 +279,7 @@ pub fn flag_error(e: psps::ConfigError) -> anyhow::Error {
     bad_input(format!("{}: {}", flag_of(e.parameter), e.message))
 }
 
-/// Where `--rerun` sends the recording.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum RerunTarget {
-    /// No recording.
-    Off,
-    /// A `.rrd` file.
-    File(PathBuf),
-    /// Live to a running viewer at this gRPC URL (`rerun+http://HOST:PORT/proxy`).
-    Connect(String),
-}
-
-/// The default viewer URL of `--rerun connect` (the rerun viewer's own default).
-pub const DEFAULT_VIEWER_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
-
-impl RerunTarget {
-    /// Where a person can watch, for messages.
-    pub fn describe(&self) -> String {
-        match self {
-            RerunTarget::Off => "nowhere (--rerun off)".into(),
-            RerunTarget::File(p) => {
-                format!("{} (open it with `rerun {}`)", p.display(), p.display())
-            }
-            RerunTarget::Connect(u) => format!("the rerun viewer at {u}"),
-        }
-    }
-}
+pub use crate::recorder::{RerunTarget, DEFAULT_VIEWER_URL};
 
 /// Parses `--rerun` (and `--no-rerun`); `file` means `<out>/run.rrd`, and only
 /// if `file_by_default` (a plain `file` is otherwise `off`, so feeding-2d runs
@@ -342,15 +317,7 @@ pub fn rerun_target(args: &RunArgs, out: &Path, file_by_default: bool) -> Result
             }
         },
     };
-    #[cfg(not(feature = "rerun"))]
-    if t != RerunTarget::Off && v != "file" {
-        return Err(bad_input(
-            "--rerun: this build has no rerun support (feature `rerun`); use --rerun off",
-        ));
-    }
-    #[cfg(not(feature = "rerun"))]
-    let t = RerunTarget::Off;
-    Ok(t)
+    crate::recorder::available(t, v != "file")
 }
 
 /// The task's overrides from `psps run`'s flags (`--urdf` resolved only for a
@@ -801,28 +768,24 @@ fn execute_feeding2d(
 
     let choice = teacher_choice(&args.teacher)?;
     let target = rerun_target(args, &out, choice == TeacherChoice::Human)?;
-    #[cfg(feature = "rerun")]
-    let rec = crate::rrd::open_target(&target, "psps_run")?;
-    #[cfg(feature = "rerun")]
-    if let Some(r) = &rec {
-        crate::rrd::log_world_2d(r, world);
-        crate::rrd::log_path_2d(r, "demo", demo, None, [40, 40, 40])?;
+    let rec = crate::recorder::open(&target, "psps_run")?;
+    if rec.is_on() {
+        rec.world_2d(world);
+        rec.path_2d("demo", demo, None, [40, 40, 40])?;
         println!("  rerun: candidates logged to {}", target.describe());
     }
 
     let start = Instant::now();
     let n = cfg.iterations;
     let mut observer = |r: &IterationRecord| {
-        #[cfg(feature = "rerun")]
-        if let Some(rec) = &rec {
-            crate::rrd::log_iteration(rec, r);
+        if rec.is_on() {
+            rec.iteration(r);
             let rgb = if r.verdict.success {
                 [40, 150, 40]
             } else {
                 [200, 40, 40]
             };
-            let _ = crate::rrd::log_path_2d(
-                rec,
+            let _ = rec.path_2d(
                 &format!("attempts/{}", r.iteration),
                 &r.candidate,
                 Some(r.iteration),
@@ -842,27 +805,18 @@ fn execute_feeding2d(
             r.verdict.reason
         );
     };
-    #[cfg(feature = "rerun")]
-    let show: Option<Box<dyn psps_oracles::human::Presenter + '_>> = rec.as_ref().map(|r| {
-        let shown_in = target.describe();
+    let show: Option<Box<dyn psps_oracles::human::Presenter + '_>> = rec.is_on().then(|| {
+        let (rec, shown_in) = (rec.as_ref(), target.describe());
         Box::new(
             move |q: &psps::Query<'_>, _s: &psps_oracles::human::CandidateSummary| {
-                crate::rrd::log_path_2d(
-                    r,
-                    "candidate",
-                    q.candidate,
-                    Some(q.iteration),
-                    [30, 90, 220],
-                )
-                .map_err(|e| e.to_string())?;
+                rec.path_2d("candidate", q.candidate, Some(q.iteration), [30, 90, 220])
+                    .map_err(|e| e.to_string())?;
                 Ok(vec![format!(
                     "drawn as `candidate` (blue; the demo in black) in {shown_in}"
                 )])
             },
         ) as Box<dyn psps_oracles::human::Presenter + '_>
     });
-    #[cfg(not(feature = "rerun"))]
-    let show = None;
     let oracle = crate::teacher_cli::model_teacher(
         &choice,
         Box::new(oracle),
@@ -876,10 +830,7 @@ fn execute_feeding2d(
     let outcome = run_feeding2d_with(demo, cfg, teacher.as_mut(), &mut observer)?;
     drop(teacher);
     let wall = start.elapsed().as_secs_f64();
-    #[cfg(feature = "rerun")]
-    if let Some(r) = rec {
-        crate::rrd::close_target(r, &target)?;
-    }
+    rec.close()?;
 
     let summary = summarize(
         task.name(),

@@ -183,9 +183,8 @@ pub fn execute(
         );
     }
     let target = run::rerun_target(args, &out, true)?;
-    #[cfg(feature = "rerun")]
-    let rec = crate::rrd::open_target(&target, "psps_run")?;
-    if target != run::RerunTarget::Off {
+    let rec = crate::recorder::open(&target, "psps_run")?;
+    if rec.is_on() {
         println!("  rerun: every rollout logged to {}", target.describe());
     } else if human {
         eprintln!(
@@ -215,13 +214,7 @@ pub fn execute(
         );
     };
     let perturb = task.perturb_seed();
-    let oracle = task.oracle_on(settled)?.with_hook(Box::new(progress));
-    #[cfg(feature = "rerun")]
-    let oracle = match &rec {
-        Some(r) => oracle.with_rerun(r),
-        None => oracle,
-    };
-    let mut oracle = oracle;
+    let mut oracle = rec.rollouts(task.oracle_on(settled)?.with_hook(Box::new(progress)));
     let demo_mass = oracle
         .demo_mass_g(perturb)
         .map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
@@ -229,10 +222,7 @@ pub fn execute(
     let mut schedule = cfg.schedule()?;
     let simulated = matches!(choice, teacher_cli::TeacherChoice::Model(_));
     let mut iter_log = |r: &IterationRecord| {
-        #[cfg(feature = "rerun")]
-        if let Some(rec) = &rec {
-            crate::rrd::log_iteration(rec, r);
-        }
+        rec.iteration(r);
         // The lines above are the oracle's; a simulated person may answer otherwise.
         if simulated {
             println!(
@@ -251,7 +241,7 @@ pub fn execute(
     // A person watches each candidate's rollout (one, whatever --trials) in
     // the recording; the oracle judges with --trials rollouts.
     let (judged, show): (Box<dyn Teacher + '_>, Option<Box<dyn Presenter + '_>>) = if human {
-        let show = (target != run::RerunTarget::Off).then(|| {
+        let show = rec.is_on().then(|| {
             Box::new(RolloutPresenter::new(
                 Box::new(&mut oracle),
                 target.describe(),
@@ -315,10 +305,7 @@ pub fn execute(
     );
     write_outputs(&out, &summary, &outcome, demo)?;
     drop(oracle);
-    #[cfg(feature = "rerun")]
-    if let Some(r) = rec {
-        crate::rrd::close_target(r, &target)?;
-    }
+    rec.close()?;
 
     print_result(&summary);
     let target = out_dir.target().to_path_buf();

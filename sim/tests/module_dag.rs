@@ -641,7 +641,7 @@ fn psps_modules_form_a_dag() {
 }
 
 /// The root crate's cycles on main after the task object landed, none new:
-/// `run` <-> `run_rice` <-> `rrd` (with `teacher_cli` and `compare`), the
+/// `run` <-> `run_rice` (with `teacher_cli` and `compare`), the
 /// task object's own (`task` <-> `task::{rice, feeding2d}` <-> `scene` <->
 /// `exit`), one through `scan` and most of `sweep` (issue 14), and
 /// `sweep::merge` <-> `sweep::plot`. Whoever breaks a cycle, or takes a
@@ -651,7 +651,7 @@ fn root_crate_has_only_the_known_cycles() {
     assert_cycles(
         "src/lib.rs",
         &[
-            &["compare", "rrd", "run", "run_rice", "teacher_cli"],
+            &["compare", "run", "run_rice", "teacher_cli"],
             &["exit", "scene", "task", "task::feeding2d", "task::rice"],
             &[
                 "scan",
