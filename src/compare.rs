@@ -180,7 +180,7 @@ fn recorded_task(args: &CompareArgs, a: &[VerdictRecord]) -> Result<(String, Tas
             let scene = crate::scene::load(&loc)?;
             let mut o = r.overrides;
             if let Some(path) = r.urdf {
-                o.urdf = crate::run_rice::urdf_override(&crate::bridge::UrdfArgs {
+                o.urdf = crate::run::args::urdf_override(&crate::bridge::UrdfArgs {
                     urdf: Some(path),
                     ..Default::default()
                 })?;

@@ -15,9 +15,11 @@ use serde::Serialize;
 
 use crate::exit::{bad_input, internal};
 use crate::figures;
-use crate::run::{self, RunArgs, RunConfig, Summary};
+use crate::run::args::{flag_error, rerun_target, RunArgs, RunConfig};
+pub use crate::run::args::{urdf_override, PhysicsArgs};
+use crate::run::summary::{summarize, write_records, Summary};
 use crate::scene::Located;
-use crate::task::{Overrides, Pile, RiceTask, Task, UrdfOverride};
+use crate::task::{Overrides, Pile, RiceTask, Task};
 use crate::teacher_cli;
 
 /// The rice-serving extras of a run that are not part of the task
@@ -79,29 +81,6 @@ pub struct PrecheckSummary {
     pub candidate_id: String,
     /// Whether every check passed (the run stops before any rollout if not).
     pub safe: bool,
-}
-
-/// `--physics-rate`, `--solver-iterations`: the scene's physics settings
-/// overridden for one command (a convergence study without editing TOML).
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct PhysicsArgs {
-    /// rice-serving: physics steps per second (Hz) instead of the scene's `physics.rate_hz`.
-    #[arg(long, value_name = "HZ")]
-    pub physics_rate: Option<f64>,
-    /// rice-serving: rapier solver iterations (substeps) per step instead of the scene's
-    /// `physics.solver_iterations`.
-    #[arg(long, value_name = "N")]
-    pub solver_iterations: Option<usize>,
-}
-
-/// `--urdf` as a task override: the model with its meshes resolved and the
-/// spoon mount added (warnings on stderr); `None` without `--urdf`.
-pub fn urdf_override(urdf: &crate::bridge::UrdfArgs) -> Result<Option<UrdfOverride>> {
-    Ok(urdf
-        .urdf
-        .clone()
-        .zip(urdf.robot_model()?)
-        .map(|(path, model)| UrdfOverride { path, model }))
 }
 
 /// The rice-serving task of a `--scene` value with `--urdf`, the physics
@@ -182,7 +161,7 @@ pub fn execute(
             opts.trials
         );
     }
-    let target = run::rerun_target(args, &out, true)?;
+    let target = rerun_target(args, &out, true)?;
     let rec = crate::recorder::open(&target, "psps_run")?;
     if rec.is_on() {
         println!("  rerun: every rollout logged to {}", target.describe());
@@ -262,7 +241,7 @@ pub fn execute(
         let model =
             teacher_cli::model_teacher(&choice, Box::new(&mut oracle), task.seed(), fitted)?;
         (
-            psps::with_trials(model, opts.trials, task.seed()).map_err(run::flag_error)?,
+            psps::with_trials(model, opts.trials, task.seed()).map_err(flag_error)?,
             None,
         )
     };
@@ -280,7 +259,7 @@ pub fn execute(
     drop(teacher);
     let wall = start.elapsed().as_secs_f64();
 
-    let base = run::summarize(
+    let base = summarize(
         task.name(),
         crate::scene::RICE_SERVING,
         task.scene_file(),
@@ -492,7 +471,7 @@ fn write_outputs(
     outcome: &SearchOutcome,
     demo: &Trajectory,
 ) -> Result<()> {
-    run::write_records(out, &summary.base, outcome)?;
+    write_records(out, &summary.base, outcome)?;
     // summary.json again, with the rice keys (write_records wrote the common ones).
     let p = out.join("summary.json");
     let text = serde_json::to_string_pretty(summary)

@@ -640,19 +640,16 @@ fn psps_modules_form_a_dag() {
     assert_dag("psps/src/lib.rs");
 }
 
-/// The root crate's cycles on main after the task object landed, none new:
-/// `run` <-> `run_rice` (with `teacher_cli` and `compare`), the
-/// task object's own (`task` <-> `task::{rice, feeding2d}` <-> `scene` <->
-/// `exit`), one through `scan` and most of `sweep` (issue 14), and
-/// `sweep::merge` <-> `sweep::plot`. Whoever breaks a cycle, or takes a
+/// The root crate's cycles, none new: one through `scan` and most of
+/// `sweep` (issue 14), and `sweep::merge` <-> `sweep::plot`. (`run` <->
+/// `run_rice` <-> `rrd` went with `run::args`, `run::summary` and the
+/// `Recorder`; the task's own with `task::error` and `task::setup`.) Whoever breaks a cycle, or takes a
 /// module out of one, updates this list.
 #[test]
 fn root_crate_has_only_the_known_cycles() {
     assert_cycles(
         "src/lib.rs",
         &[
-            &["compare", "run", "run_rice", "teacher_cli"],
-            &["exit", "scene", "task", "task::feeding2d", "task::rice"],
             &[
                 "scan",
                 "scan::figure",

@@ -8,7 +8,8 @@ use psps_oracles::geometric::GeometricOracle;
 use psps_oracles::provenance::Provenance;
 use psps_sim::feeding2d::{self, Scene2d, World2d};
 
-use super::{absolute, file_hash, DemoSource, Overrides, TaskError};
+use super::error::TaskError;
+use super::setup::{absolute, file_hash, DemoSource, Overrides};
 
 /// The feeding-2d task (units: px, s).
 pub struct Feeding2dTask {
@@ -137,7 +138,7 @@ impl Feeding2dTask {
 
     /// The candidate for `delta` (px, >= 0) with the base weights.
     pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
-        super::candidate(&self.factory, &self.demo, delta)
+        super::setup::candidate(&self.factory, &self.demo, delta)
     }
 
     /// The task's geometric oracle (success: the path enters the rice, then
@@ -157,6 +158,6 @@ impl Feeding2dTask {
         teacher: Box<dyn psps::Teacher + 'a>,
         path: &Path,
     ) -> Result<Box<dyn psps::Teacher + 'a>, TaskError> {
-        super::recorder(&self.name, &self.provenance, teacher, path)
+        super::setup::recorder(&self.name, &self.provenance, teacher, path)
     }
 }

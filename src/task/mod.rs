@@ -16,134 +16,23 @@
 //! Units: delta and the channels in the scene's unit ([`Task::unit`]: `px`
 //! for feeding-2d, `rad` for rice-serving), times in s, masses in g.
 
+pub mod error;
 pub mod feeding2d;
 pub mod recreate;
 pub mod rice;
+pub mod setup;
 
 use std::path::{Path, PathBuf};
 
 use psps::{CandidateFactory, Teacher, Trajectory};
 use psps_oracles::provenance::Provenance;
-use psps_oracles::verdicts::{RecordingTeacher, VerdictWriter};
-use serde::Serialize;
 
+pub use error::TaskError;
 pub use feeding2d::Feeding2dTask;
-pub use rice::{Pile, RiceTask, UrdfOverride};
+pub use rice::{Pile, RiceTask};
+pub use setup::{absolute, file_hash, DemoSource, Overrides, UrdfOverride};
 
 use crate::scene::Scene;
-
-/// Why a task cannot be built or used. Every message names the file, field
-/// or override (by its `psps` flag) that is wrong.
-#[derive(Debug, thiserror::Error)]
-pub enum TaskError {
-    /// An input is wrong: the scene file, the demonstration, the URDF, an
-    /// override (exit code 2 in the CLI).
-    #[error("{0}")]
-    Input(String),
-    /// A recorded setup cannot be re-created (a file is missing or its
-    /// content changed; exit code 2 in the CLI).
-    #[error("the recorded setup cannot be re-created: field `provenance.{field}`: {message}")]
-    Provenance {
-        /// The provenance field (`demo_hash`, `urdf_file`, `physics.rate_hz`, ...).
-        field: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// The bench itself failed (exit code 3 in the CLI).
-    #[error("{context}: {message}")]
-    Internal {
-        /// What the task was doing.
-        context: String,
-        /// Why it failed.
-        message: String,
-    },
-}
-
-impl TaskError {
-    /// An input error from any error, its whole chain of causes in the message.
-    pub fn input(e: &dyn std::error::Error) -> Self {
-        TaskError::Input(chain(e))
-    }
-
-    /// An internal error with context.
-    pub fn internal(context: impl Into<String>, e: &dyn std::error::Error) -> Self {
-        TaskError::Internal {
-            context: context.into(),
-            message: chain(e),
-        }
-    }
-
-    /// Whether the error is the user's input (`Input`, `Provenance`), not the bench's.
-    pub fn is_bad_input(&self) -> bool {
-        !matches!(self, TaskError::Internal { .. })
-    }
-}
-
-/// `e: cause: cause ...`, as `anyhow` prints `{:#}`.
-fn chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
-        cur = c.source();
-    }
-    s
-}
-
-/// Where a demonstration came from (`summary.json` `demo`).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
-pub enum DemoSource {
-    /// Read from a file.
-    File {
-        /// The path as given.
-        path: String,
-    },
-    /// Drawn by the scene's generator.
-    Generated {
-        /// The seed.
-        seed: u64,
-    },
-}
-
-impl DemoSource {
-    /// The path, or `generated (seed S)`.
-    pub fn describe(&self) -> String {
-        match self {
-            DemoSource::File { path } => path.clone(),
-            DemoSource::Generated { seed } => format!("generated (seed {seed})"),
-        }
-    }
-}
-
-/// What a command changes about a scene file's setup. `None` everywhere
-/// (the default) is the scene as written.
-#[derive(Debug, Clone, Default)]
-pub struct Overrides {
-    /// The demonstration file instead of the scene's `demo` (`--demo`).
-    pub demo: Option<PathBuf>,
-    /// feeding-2d: draw the demonstration from the scene's generator with
-    /// this seed (`--demo-seed`).
-    pub demo_seed: Option<u64>,
-    /// rice-serving: a robot model instead of the scene's `urdf` (`--urdf`).
-    pub urdf: Option<UrdfOverride>,
-    /// rice-serving: the whole physics section (a recorded setup), applied
-    /// before `physics_rate_hz` and `solver_iterations`.
-    pub physics: Option<psps_sim::rice::config::PhysicsConfig>,
-    /// rice-serving: physics steps per second (Hz, `--physics-rate`).
-    pub physics_rate_hz: Option<f64>,
-    /// rice-serving: rapier solver iterations per step (`--solver-iterations`).
-    pub solver_iterations: Option<usize>,
-    /// rice-serving: the food preset (a key of the scene's `food_presets`, `--food`).
-    pub food: Option<String>,
-    /// rice-serving: success iff the target bowl holds at least this
-    /// fraction of the demo's mass (in (0, 1]; default 0.5, `--threshold`).
-    pub threshold: Option<f64>,
-    /// rice-serving: the pile perturbation seed (0, the default: the settled
-    /// pile as is; `--seed`).
-    pub seed: Option<u64>,
-}
 
 /// A loaded task: the scene, the demonstration and everything built on them.
 pub enum Task {
@@ -243,7 +132,7 @@ impl Task {
 
     /// The candidate for `delta` ([`Self::unit`], >= 0) with the base weights.
     pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
-        candidate(self.factory(), self.demo(), delta)
+        setup::candidate(self.factory(), self.demo(), delta)
     }
 
     /// What every record of this task names: scene, demo, URDF, physics,
@@ -263,48 +152,8 @@ impl Task {
         teacher: Box<dyn Teacher + 'a>,
         path: &Path,
     ) -> Result<Box<dyn Teacher + 'a>, TaskError> {
-        recorder(self.name(), self.provenance(), teacher, path)
+        setup::recorder(self.name(), self.provenance(), teacher, path)
     }
-}
-
-fn candidate(
-    factory: &CandidateFactory,
-    demo: &Trajectory,
-    delta: f64,
-) -> Result<Trajectory, TaskError> {
-    factory
-        .candidate(demo, delta)
-        .map_err(|e| TaskError::internal(format!("the candidate for delta = {delta}"), &e))
-}
-
-fn recorder<'a>(
-    name: &str,
-    provenance: &Provenance,
-    teacher: Box<dyn Teacher + 'a>,
-    path: &Path,
-) -> Result<Box<dyn Teacher + 'a>, TaskError> {
-    let w = VerdictWriter::create(path)
-        .map_err(|e| TaskError::internal(format!("creating {}", path.display()), &e))?;
-    Ok(Box::new(
-        RecordingTeacher::new(teacher, w, name).with_provenance(provenance.clone()),
-    ))
-}
-
-/// A file's absolute path (symbolic links resolved when it exists), for provenance.
-pub fn absolute(path: &Path) -> String {
-    std::fs::canonicalize(path)
-        .or_else(|_| std::path::absolute(path))
-        .unwrap_or_else(|_| path.to_path_buf())
-        .display()
-        .to_string()
-}
-
-/// FNV-1a hash of a file's bytes (16 hex digits), for provenance; `what`
-/// names the file in the error.
-pub fn file_hash(path: &Path, what: &str) -> Result<String, TaskError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| TaskError::Input(format!("{what} {}: {e}", path.display())))?;
-    Ok(psps_oracles::provenance::fnv1a_hex(&bytes))
 }
 
 #[cfg(test)]

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use psps_oracles::provenance::{first_difference, Provenance};
 use psps_oracles::verdicts::VerdictRecord;
 
-use super::{Overrides, TaskError};
+use super::error::TaskError;
+use super::setup::Overrides;
 
 /// What re-creates a recorded setup.
 #[derive(Debug, Clone)]

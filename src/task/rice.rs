@@ -12,19 +12,11 @@ use psps_oracles::scale::{ScaleConfig, ScaleOracle};
 use psps_sim::rice::{RiceScene, SceneConfig, SettledScene};
 use psps_sim::robot::RobotModel;
 
-use super::{absolute, file_hash, DemoSource, Overrides, TaskError};
+use super::error::TaskError;
+use super::setup::{absolute, file_hash, DemoSource, Overrides};
 
 /// The oracle's default success threshold: half the demo's mass (the paper's).
 pub const DEFAULT_THRESHOLD: f64 = 0.5;
-
-/// A user's robot description (`--urdf`): the resolved model and its file.
-#[derive(Debug, Clone)]
-pub struct UrdfOverride {
-    /// The URDF file (meshes resolved from it).
-    pub path: PathBuf,
-    /// The model, with the spoon mount added if it had none.
-    pub model: RobotModel,
-}
 
 /// `threshold` if it is a fraction in (0, 1], else bad input naming `--threshold`.
 fn check_threshold(threshold: f64) -> Result<f64, TaskError> {
@@ -230,7 +222,7 @@ impl RiceTask {
 
     /// The candidate for `delta` (rad, >= 0) with the base weights.
     pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
-        super::candidate(&self.factory, &self.demo, delta)
+        super::setup::candidate(&self.factory, &self.demo, delta)
     }
 
     /// The oracle's success threshold: a fraction of the demo's mass, in (0, 1].
@@ -309,6 +301,6 @@ impl RiceTask {
         teacher: Box<dyn psps::Teacher + 'a>,
         path: &Path,
     ) -> Result<Box<dyn psps::Teacher + 'a>, TaskError> {
-        super::recorder(&self.name, &self.provenance, teacher, path)
+        super::setup::recorder(&self.name, &self.provenance, teacher, path)
     }
 }

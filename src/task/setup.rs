@@ -1,0 +1,121 @@
+//! What every task is made from, whatever its kind: the overrides a command
+//! applies to a scene file, where the demonstration came from, the provenance
+//! helpers (absolute paths, file hashes), the candidate and the verdict
+//! writer.
+
+use std::path::{Path, PathBuf};
+
+use psps::{CandidateFactory, Teacher, Trajectory};
+use psps_oracles::provenance::Provenance;
+use psps_oracles::verdicts::{RecordingTeacher, VerdictWriter};
+use psps_sim::robot::RobotModel;
+use serde::Serialize;
+
+use super::error::TaskError;
+
+/// Where a demonstration came from (`summary.json` `demo`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum DemoSource {
+    /// Read from a file.
+    File {
+        /// The path as given.
+        path: String,
+    },
+    /// Drawn by the scene's generator.
+    Generated {
+        /// The seed.
+        seed: u64,
+    },
+}
+
+impl DemoSource {
+    /// The path, or `generated (seed S)`.
+    pub fn describe(&self) -> String {
+        match self {
+            DemoSource::File { path } => path.clone(),
+            DemoSource::Generated { seed } => format!("generated (seed {seed})"),
+        }
+    }
+}
+
+/// What a command changes about a scene file's setup. `None` everywhere
+/// (the default) is the scene as written.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// The demonstration file instead of the scene's `demo` (`--demo`).
+    pub demo: Option<PathBuf>,
+    /// feeding-2d: draw the demonstration from the scene's generator with
+    /// this seed (`--demo-seed`).
+    pub demo_seed: Option<u64>,
+    /// rice-serving: a robot model instead of the scene's `urdf` (`--urdf`).
+    pub urdf: Option<UrdfOverride>,
+    /// rice-serving: the whole physics section (a recorded setup), applied
+    /// before `physics_rate_hz` and `solver_iterations`.
+    pub physics: Option<psps_sim::rice::config::PhysicsConfig>,
+    /// rice-serving: physics steps per second (Hz, `--physics-rate`).
+    pub physics_rate_hz: Option<f64>,
+    /// rice-serving: rapier solver iterations per step (`--solver-iterations`).
+    pub solver_iterations: Option<usize>,
+    /// rice-serving: the food preset (a key of the scene's `food_presets`, `--food`).
+    pub food: Option<String>,
+    /// rice-serving: success iff the target bowl holds at least this
+    /// fraction of the demo's mass (in (0, 1]; default 0.5, `--threshold`).
+    pub threshold: Option<f64>,
+    /// rice-serving: the pile perturbation seed (0, the default: the settled
+    /// pile as is; `--seed`).
+    pub seed: Option<u64>,
+}
+
+/// A user's robot description (`--urdf`): the resolved model and its file.
+#[derive(Debug, Clone)]
+pub struct UrdfOverride {
+    /// The URDF file (meshes resolved from it).
+    pub path: PathBuf,
+    /// The model, with the spoon mount added if it had none.
+    pub model: RobotModel,
+}
+
+/// The candidate for `delta` from `factory` (an internal error if the
+/// smoother fails).
+pub fn candidate(
+    factory: &CandidateFactory,
+    demo: &Trajectory,
+    delta: f64,
+) -> Result<Trajectory, TaskError> {
+    factory
+        .candidate(demo, delta)
+        .map_err(|e| TaskError::internal(format!("the candidate for delta = {delta}"), &e))
+}
+
+/// `teacher` with every verdict appended to `path` (created, or truncated),
+/// stamped with `name` and `provenance`.
+pub fn recorder<'a>(
+    name: &str,
+    provenance: &Provenance,
+    teacher: Box<dyn Teacher + 'a>,
+    path: &Path,
+) -> Result<Box<dyn Teacher + 'a>, TaskError> {
+    let w = VerdictWriter::create(path)
+        .map_err(|e| TaskError::internal(format!("creating {}", path.display()), &e))?;
+    Ok(Box::new(
+        RecordingTeacher::new(teacher, w, name).with_provenance(provenance.clone()),
+    ))
+}
+
+/// A file's absolute path (symbolic links resolved when it exists), for provenance.
+pub fn absolute(path: &Path) -> String {
+    std::fs::canonicalize(path)
+        .or_else(|_| std::path::absolute(path))
+        .unwrap_or_else(|_| path.to_path_buf())
+        .display()
+        .to_string()
+}
+
+/// FNV-1a hash of a file's bytes (16 hex digits), for provenance; `what`
+/// names the file in the error.
+pub fn file_hash(path: &Path, what: &str) -> Result<String, TaskError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| TaskError::Input(format!("{what} {}: {e}", path.display())))?;
+    Ok(psps_oracles::provenance::fnv1a_hex(&bytes))
+}
