@@ -10,7 +10,7 @@ use anyhow::Result;
 use psps::{IterationRecord, SearchOutcome, Teacher, Trajectory};
 use psps_oracles::human::{Presenter, RolloutPresenter};
 use psps_oracles::measurements::Measurement;
-use psps_oracles::scale::Attempt;
+use psps_oracles::scale::{Attempt, RolloutHook, ScaleOracle};
 use serde::Serialize;
 
 use crate::exit::{bad_input, internal};
@@ -20,7 +20,7 @@ pub use crate::run::args::{urdf_override, PhysicsArgs};
 use crate::run::summary::{summarize, write_records, Summary};
 use crate::scene::Located;
 use crate::task::{Overrides, Pile, RiceTask, Task};
-use crate::teacher_cli;
+use crate::teacher_cli::{self, TeacherChoice};
 
 /// The rice-serving extras of a run that are not part of the task
 /// (`--trials`, `--skip-precheck`; threshold and seed are the task's).
@@ -119,7 +119,9 @@ pub fn load_task(
     }
 }
 
-/// Runs PSPS on a rice-serving scene.
+/// Runs PSPS on a rice-serving scene: the set-up and its pre-check, the
+/// settled pile, the recording, the oracle and the teacher on it, the
+/// search, then the records (moved into `--out` only when all went well).
 pub fn execute(
     args: &RunArgs,
     task: &RiceTask,
@@ -141,20 +143,10 @@ pub fn execute(
     let Pile {
         settled,
         wall_time_s: settle_wall,
-    } = task.pile()?;
-    println!(
-        "  settled the pile in {:.2} s wall ({:.2} s simulated{})",
-        settle_wall,
-        settled.report.sim_time_s,
-        if settled.report.settled {
-            ""
-        } else {
-            ", hit the cap before every grain slept"
-        }
-    );
+    } = settle(task)?;
 
     let choice = teacher_cli::teacher_choice(&args.teacher)?;
-    let human = choice == teacher_cli::TeacherChoice::Human;
+    let human = choice == TeacherChoice::Human;
     if human && opts.trials > 1 {
         eprintln!(
             "note: --trials {} is for the oracle; a person answers each candidate once (one rollout shown)",
@@ -173,81 +165,30 @@ pub fn execute(
     }
 
     let start = Instant::now();
-    let progress = move |a: &Attempt, _r: &psps_sim::rice::RolloutRecord| {
-        let what = match a.iteration {
-            None => "demo".to_string(),
-            Some(i) => format!("iter {}/{}", i + 1, cfg.iterations),
-        };
-        if human && a.iteration.is_some() {
-            // the person's answer must be their own: no mass, no verdict
-            return;
-        }
-        println!(
-            "  {what:<10} delta = {:>8} rad  {:>7.2} g in the target (scale {:>7.2} g)  {:<7}  {:>7.1} s  {}",
-            figures::fmt_delta(a.delta),
-            a.summary.target_mass_g,
-            a.summary.scale_target_g,
-            if a.success { "success" } else { "FAILURE" },
-            start.elapsed().as_secs_f64(),
-            a.reason
-        );
-    };
-    let perturb = task.perturb_seed();
-    let mut oracle = rec.rollouts(task.oracle_on(settled)?.with_hook(Box::new(progress)));
+    let hook = progress(cfg.iterations, human, start);
+    let mut oracle = rec.rollouts(task.oracle_on(settled)?.with_hook(hook));
     let demo_mass = oracle
-        .demo_mass_g(perturb)
+        .demo_mass_g(task.perturb_seed())
         .map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
 
     let mut schedule = cfg.schedule()?;
-    let simulated = matches!(choice, teacher_cli::TeacherChoice::Model(_));
+    let simulated = matches!(choice, TeacherChoice::Model(_));
     let mut iter_log = |r: &IterationRecord| {
         rec.iteration(r);
-        // The lines above are the oracle's; a simulated person may answer otherwise.
+        // The rollout lines are the oracle's; a simulated person may answer otherwise.
         if simulated {
-            println!(
-                "  iter {}/{}  the teacher says {}: {}",
-                r.iteration + 1,
-                cfg.iterations,
-                if r.verdict.success {
-                    "success"
-                } else {
-                    "FAILURE"
-                },
-                r.verdict.reason
-            );
+            print_verdict(r, cfg.iterations);
         }
     };
-    // A person watches each candidate's rollout (one, whatever --trials) in
-    // the recording; the oracle judges with --trials rollouts.
-    let (judged, show): (Box<dyn Teacher + '_>, Option<Box<dyn Presenter + '_>>) = if human {
-        let show = rec.is_on().then(|| {
-            Box::new(RolloutPresenter::new(
-                Box::new(&mut oracle),
-                target.describe(),
-            )) as Box<dyn Presenter + '_>
-        });
-        (Box::new(NoOracle), show)
-    } else {
-        // fitted:FILE re-judges on a copy of the run's pile, apart from the run's attempts
-        let pile = teacher_cli::is_fitted(&choice).then(|| oracle.settled().clone());
-        let fitted = |f: &Path| {
-            teacher_cli::fit_verdict_file(
-                f,
-                || teacher_cli::rice_rejudger(task, pile),
-                task.name(),
-                &out,
-            )
-        };
-        let model =
-            teacher_cli::model_teacher(&choice, Box::new(&mut oracle), task.seed(), fitted)?;
-        (
-            psps::with_trials(model, opts.trials, task.seed()).map_err(flag_error)?,
-            None,
-        )
-    };
-    let mut teacher = teacher_cli::make_teacher(&choice, judged, show, &out, "rad", |t, p| {
-        task.recorder(t, p)
-    })?;
+    let shown_in = rec.is_on().then(|| target.describe());
+    let mut teacher = RiceTeacher {
+        choice: &choice,
+        task,
+        out: &out,
+        trials: opts.trials,
+        shown_in,
+    }
+    .build(&mut oracle)?;
     let teacher_name = teacher.name();
     let outcome: SearchOutcome = psps::search(
         demo,
@@ -291,6 +232,119 @@ pub fn execute(
     out_dir.commit()?;
     println!("  wrote {}", target.display());
     Ok(crate::exit::OK)
+}
+
+/// The task's settled pile (settled now, unless an earlier use did), with
+/// how long it took.
+fn settle(task: &RiceTask) -> Result<Pile> {
+    let pile = task.pile()?;
+    let report = &pile.settled.report;
+    println!(
+        "  settled the pile in {:.2} s wall ({:.2} s simulated{})",
+        pile.wall_time_s,
+        report.sim_time_s,
+        if report.settled {
+            ""
+        } else {
+            ", hit the cap before every grain slept"
+        }
+    );
+    Ok(pile)
+}
+
+/// The oracle's hook that prints each rollout as it ends (the demo's and
+/// each of the `iterations` candidates'): mass, scale, verdict, time since
+/// `start`. With a person judging, only the demo's: their answer must be
+/// their own, told neither mass nor verdict.
+fn progress(iterations: usize, human: bool, start: Instant) -> RolloutHook<'static> {
+    Box::new(move |a: &Attempt, _r: &psps_sim::rice::RolloutRecord| {
+        let what = match a.iteration {
+            None => "demo".to_string(),
+            Some(i) => format!("iter {}/{}", i + 1, iterations),
+        };
+        if human && a.iteration.is_some() {
+            return;
+        }
+        println!(
+            "  {what:<10} delta = {:>8} rad  {:>7.2} g in the target (scale {:>7.2} g)  {:<7}  {:>7.1} s  {}",
+            figures::fmt_delta(a.delta),
+            a.summary.target_mass_g,
+            a.summary.scale_target_g,
+            if a.success { "success" } else { "FAILURE" },
+            start.elapsed().as_secs_f64(),
+            a.reason
+        );
+    })
+}
+
+/// Prints a simulated person's verdict on one iteration.
+fn print_verdict(r: &IterationRecord, iterations: usize) {
+    println!(
+        "  iter {}/{}  the teacher says {}: {}",
+        r.iteration + 1,
+        iterations,
+        if r.verdict.success {
+            "success"
+        } else {
+            "FAILURE"
+        },
+        r.verdict.reason
+    );
+}
+
+/// Who judges a rice-serving run, as `--teacher` asks, over the run's scale
+/// oracle: the oracle itself (with `--trials`), a simulated person wrapping
+/// it (`fitted:FILE` fitted first, re-judging on a copy of the pile), a
+/// replay, or a person watching each candidate's rollout (one, whatever
+/// `--trials`) where the recording goes; every verdict recorded to
+/// `<out>/verdicts.jsonl` with the task's provenance.
+struct RiceTeacher<'t> {
+    choice: &'t TeacherChoice,
+    task: &'t RiceTask,
+    out: &'t Path,
+    trials: usize,
+    /// Where a person can watch the rollouts (`None`: not recorded).
+    shown_in: Option<String>,
+}
+
+impl<'t> RiceTeacher<'t> {
+    /// The teacher, judging through `oracle` (borrowed for as long as the
+    /// teacher lives: the run reads the oracle's attempts afterwards).
+    fn build<'a>(self, oracle: &'a mut ScaleOracle<'_>) -> Result<Box<dyn Teacher + 'a>>
+    where
+        't: 'a,
+    {
+        let task = self.task;
+        let (judged, show): (Box<dyn Teacher + 'a>, Option<Box<dyn Presenter + 'a>>) =
+            if *self.choice == TeacherChoice::Human {
+                let show = self.shown_in.map(|shown_in| {
+                    Box::new(RolloutPresenter::new(Box::new(oracle), shown_in))
+                        as Box<dyn Presenter + 'a>
+                });
+                (Box::new(NoOracle), show)
+            } else {
+                // fitted:FILE re-judges on a copy of the run's pile, apart from the run's attempts
+                let pile = teacher_cli::is_fitted(self.choice).then(|| oracle.settled().clone());
+                let out = self.out;
+                let fitted = |f: &Path| {
+                    teacher_cli::fit_verdict_file(
+                        f,
+                        || teacher_cli::rice_rejudger(task, pile),
+                        task.name(),
+                        out,
+                    )
+                };
+                let model =
+                    teacher_cli::model_teacher(self.choice, Box::new(oracle), task.seed(), fitted)?;
+                (
+                    psps::with_trials(model, self.trials, task.seed()).map_err(flag_error)?,
+                    None,
+                )
+            };
+        teacher_cli::make_teacher(self.choice, judged, show, self.out, "rad", |t, p| {
+            task.recorder(t, p)
+        })
+    }
 }
 
 /// Prints what the run is about to do: the scene, robot, demo, food,
