@@ -15,13 +15,12 @@ use plotters::prelude::*;
 use psps_sim::rice::calibrate::{
     self, GrainRow, Repose, ReposeOptions, SpoonOptions, SpoonTest, Target,
 };
-use psps_sim::rice::{RiceScene, SceneConfig};
+use psps_sim::rice::RiceScene;
 use serde::Serialize;
 
 use crate::exit::{bad_input, internal};
 use crate::figures::{write_figure, Figure};
 use crate::figures_rice::{draw_legend, line_key};
-use crate::scene;
 
 /// `psps calibrate`'s flags.
 #[derive(Debug, Clone, Args)]
@@ -78,8 +77,7 @@ struct Report<'a> {
 
 /// Runs `psps calibrate`.
 pub fn execute(args: &CalibrateArgs) -> Result<u8> {
-    let loc = scene::locate(&args.scene)?;
-    let mut cfg = SceneConfig::from_file(&loc.path)?;
+    let (loc, mut cfg) = crate::task::rice::rice_scene(&args.scene, "calibrate")?;
     if !cfg.food_presets.contains_key(&args.food) {
         return Err(bad_input(format!(
             "--food {}: {} has no such preset (it defines {})",

@@ -19,7 +19,7 @@ use crate::run::args::{flag_error, rerun_target, RunArgs, RunConfig};
 pub use crate::run::args::{urdf_override, PhysicsArgs};
 use crate::run::summary::{summarize, write_records, Summary};
 use crate::scene::Located;
-use crate::task::{Overrides, Pile, RiceTask, Task};
+use crate::task::{Overrides, Pile, RiceTask};
 use crate::teacher_cli::{self, TeacherChoice};
 
 /// The rice-serving extras of a run that are not part of the task
@@ -94,15 +94,7 @@ pub fn load_task(
     factory: psps::CandidateFactory,
     command: &str,
 ) -> Result<(Located, RiceTask)> {
-    let loc = crate::scene::locate(scene_arg)?;
-    let scene = crate::scene::load(&loc)?;
-    if let crate::scene::Scene::Feeding2d(_) = scene {
-        return Err(bad_input(format!(
-            "--scene {scene_arg}: `psps {command}` needs a rice-serving scene (kind = \"rice-serving\", \
-             e.g. --scene rice-serving); {} is a `feeding-2d` scene (field `kind`)",
-            loc.path.display()
-        )));
-    }
+    let (loc, config) = crate::task::rice::rice_scene(scene_arg, command)?;
     let o = Overrides {
         urdf: urdf_override(urdf)?,
         physics_rate_hz: physics.physics_rate,
@@ -110,13 +102,8 @@ pub fn load_task(
         seed: Some(seed),
         ..Overrides::default()
     };
-    match Task::from_scene(&loc.name, scene, &o, factory)? {
-        Task::RiceServing(t) => Ok((loc, *t)),
-        Task::Feeding2d(_) => Err(internal(
-            "loading the task",
-            anyhow::anyhow!("a rice-serving scene gave a 2D task"),
-        )),
-    }
+    let task = RiceTask::from_config(&loc.name, &loc.path, config, &o, factory)?;
+    Ok((loc, task))
 }
 
 /// Runs PSPS on a rice-serving scene: the set-up and its pre-check, the

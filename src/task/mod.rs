@@ -52,17 +52,14 @@ impl Task {
         overrides: &Overrides,
         factory: CandidateFactory,
     ) -> Result<Self, TaskError> {
-        factory
-            .distance
-            .validate()
-            .map_err(|e| TaskError::Input(format!("--endpoint-weight: {}", e.message)))?;
         Ok(match scene {
             Scene::Feeding2d(s) => {
+                setup::check_factory(&factory)?;
                 Task::Feeding2d(Box::new(Feeding2dTask::load(name, *s, overrides, factory)?))
             }
-            Scene::RiceServing { path, config } => Task::RiceServing(Box::new(RiceTask::load(
-                name, &path, *config, overrides, factory,
-            )?)),
+            Scene::RiceServing { path, config } => Task::RiceServing(Box::new(
+                RiceTask::from_config(name, &path, *config, overrides, factory)?,
+            )),
         })
     }
 

@@ -13,10 +13,29 @@ use psps_sim::rice::{RiceScene, SceneConfig, SettledScene};
 use psps_sim::robot::RobotModel;
 
 use super::error::TaskError;
+use crate::exit::bad_input;
+use crate::scene::{Located, Scene};
 use super::setup::{absolute, file_hash, DemoSource, Overrides};
 
 /// The oracle's default success threshold: half the demo's mass (the paper's).
 pub const DEFAULT_THRESHOLD: f64 = 0.5;
+
+/// The rice-serving scene a `--scene` value names, read by the one scene
+/// reader ([`crate::scene::load`]) and not yet built: for commands that need
+/// only its configuration (food presets, physics; `psps calibrate`) or build
+/// the task from it ([`crate::run_rice::load_task`]). A 2D scene is bad input
+/// naming `psps COMMAND` and the field `kind`.
+pub fn rice_scene(scene_arg: &str, command: &str) -> anyhow::Result<(Located, SceneConfig)> {
+    let loc = crate::scene::locate(scene_arg)?;
+    match crate::scene::load(&loc)? {
+        Scene::RiceServing { config, .. } => Ok((loc, *config)),
+        Scene::Feeding2d(_) => Err(bad_input(format!(
+            "--scene {scene_arg}: `psps {command}` needs a rice-serving scene (kind = \"rice-serving\", \
+             e.g. --scene rice-serving); {} is a `feeding-2d` scene (field `kind`)",
+            loc.path.display()
+        ))),
+    }
+}
 
 /// `threshold` if it is a fraction in (0, 1], else bad input naming `--threshold`.
 fn check_threshold(threshold: f64) -> Result<f64, TaskError> {
@@ -56,15 +75,18 @@ pub struct RiceTask {
 }
 
 impl RiceTask {
-    /// Builds the task from a parsed scene configuration and the overrides;
-    /// errors name the file, field or flag.
-    pub(super) fn load(
+    /// Builds the task named `name` from the configuration of the scene file
+    /// `path` (read by [`rice_scene`] or [`crate::scene::load`]) and the
+    /// overrides, candidates made by `factory`; errors name the file, field
+    /// or flag.
+    pub fn from_config(
         name: &str,
         path: &Path,
         mut config: SceneConfig,
         o: &Overrides,
         factory: CandidateFactory,
     ) -> Result<Self, TaskError> {
+        super::setup::check_factory(&factory)?;
         if o.demo_seed.is_some() {
             return Err(TaskError::Input(
                 "--demo-seed: only feeding-2d draws demonstrations; give rice-serving a --demo FILE"

@@ -76,6 +76,14 @@ pub struct UrdfOverride {
     pub model: RobotModel,
 }
 
+/// `factory`'s distance weights are valid, else bad input naming `--endpoint-weight`.
+pub fn check_factory(factory: &CandidateFactory) -> Result<(), TaskError> {
+    factory
+        .distance
+        .validate()
+        .map_err(|e| TaskError::Input(format!("--endpoint-weight: {}", e.message)))
+}
+
 /// The candidate for `delta` from `factory` (an internal error if the
 /// smoother fails).
 pub fn candidate(
