@@ -217,25 +217,20 @@ fn recorded_task(args: &CompareArgs, a: &[VerdictRecord]) -> Result<(String, Tas
         }
     };
     // Before any physics: the stored candidates must drive the scene's channels.
-    let want = task.demo().names();
-    if let Some(r) = a
-        .iter()
-        .find(|r| r.candidate.as_ref().is_some_and(|c| c.names() != want))
-    {
-        let got = r
-            .candidate
-            .as_ref()
-            .map(|c| c.names().join(", "))
-            .unwrap_or_default();
-        return Err(bad_input(format!(
-            "{}: candidate {} (iteration {}) has channels [{got}], but the {} scene {} drives [{}]: these verdicts are from another scene (choose it with --scene)",
-            args.verdicts.display(),
-            r.candidate_id,
-            r.iteration,
-            task.kind(),
-            task.scene_file().display(),
-            want.join(", ")
-        )));
+    for r in a {
+        if let Some(c) = &r.candidate {
+            let what = format!(
+                "{}: candidate {} (iteration {})",
+                args.verdicts.display(),
+                r.candidate_id,
+                r.iteration
+            );
+            task.check_channels(c, &what).map_err(|e| {
+                bad_input(format!(
+                    "{e}: these verdicts are from another scene (choose it with --scene)"
+                ))
+            })?;
+        }
     }
     Ok((name, task))
 }

@@ -43,14 +43,7 @@ pub fn execute(args: &JudgeArgs) -> Result<u8> {
             .verdict(&traj)
             .map_err(|e| bad_input(format!("{shown}: {e}")))?,
         Task::RiceServing(t) => {
-            if traj.names() != t.demo().names() {
-                return Err(bad_input(format!(
-                    "{shown}: channels [{}], but the scene {} drives [{}]",
-                    traj.names().join(", "),
-                    loc.name,
-                    t.demo().names().join(", ")
-                )));
-            }
+            t.check_channels(&traj, &shown)?;
             let mut oracle = t.oracle()?;
             oracle
                 .demo_mass_g(t.perturb_seed())

@@ -2,21 +2,9 @@
 //! against the scale oracle re-judging the rice-serving candidates the
 //! person watched; bad input exits 2.
 
-use std::path::Path;
-
-use crate::util::{assert_bad_input, human_run, psps, reduced_scene, tmp, write};
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn lines(path: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
+use crate::util::{
+    assert_bad_input, human_run, json_file, json_lines, psps, reduced_scene, tmp, write,
+};
 
 #[test]
 fn two_verdict_files_give_the_known_confusion_and_kappa() {
@@ -35,7 +23,7 @@ n
 n
 ",
     );
-    let a = lines(&out.join("verdicts.jsonl"));
+    let a = json_lines(&out.join("verdicts.jsonl"));
     let human: Vec<bool> = a.iter().map(|v| v["success"].as_bool().unwrap()).collect();
     assert_eq!(human, [true, true, false, true, false, false]);
     // B: the same candidates, verdicts 0 and 2 flipped, another teacher.
@@ -129,7 +117,7 @@ n 5.5
             "{want} missing: {e:?}"
         );
     }
-    let s = json(&out.join("summary.json"));
+    let s = json_file(&out.join("summary.json"));
     let watched: Vec<f64> = s["masses_g"]
         .as_array()
         .unwrap()
@@ -170,7 +158,7 @@ n 5.5
         s["demo_mass_g"].as_f64().unwrap(),
         "the same demo weighs the same"
     );
-    let rj = lines(&out.join("compare/rejudged.jsonl"));
+    let rj = json_lines(&out.join("compare/rejudged.jsonl"));
     assert_eq!(rj.len(), 2);
     for (v, m) in rj.iter().zip(&watched) {
         assert_eq!(

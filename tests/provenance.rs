@@ -7,19 +7,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use crate::util::{assert_bad_input, psps, reduced_scene, tmp};
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn lines(path: &Path) -> Vec<Value> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
+use crate::util::{assert_bad_input, json_file, json_lines, psps, reduced_scene, tmp};
 
 /// A 2D run on a demonstration that is not the scene's (drawn with seed 5
 /// into `demo.csv`); returns the run folder.
@@ -51,7 +39,7 @@ fn run_on_own_demo(d: &Path) -> std::path::PathBuf {
 fn replay_and_compare_re_create_the_recorded_demo() {
     let d = tmp();
     let a = run_on_own_demo(d.path());
-    let s = json(&a.join("summary.json"));
+    let s = json_file(&a.join("summary.json"));
     let p = &s["provenance"];
     assert_eq!(p["kind"], "feeding-2d");
     assert_eq!(p["demo_given"], true);
@@ -60,7 +48,7 @@ fn replay_and_compare_re_create_the_recorded_demo() {
         p["demo_file"].as_str().unwrap().ends_with("demo.csv") && p["scene_hash"].is_string(),
         "{p}"
     );
-    let records = lines(&a.join("verdicts.jsonl"));
+    let records = json_lines(&a.join("verdicts.jsonl"));
     assert_eq!(records.len(), 6);
     for r in &records {
         assert_eq!(&r["provenance"], p, "every verdict names the run's setup");
@@ -83,7 +71,7 @@ fn replay_and_compare_re_create_the_recorded_demo() {
         ],
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
-    let sb = json(&b.join("summary.json"));
+    let sb = json_file(&b.join("summary.json"));
     for k in [
         "demo_hash",
         "deltas",
@@ -108,7 +96,7 @@ fn replay_and_compare_re_create_the_recorded_demo() {
     let r: Value = serde_json::from_str(&o.stdout).unwrap();
     assert_eq!(r["pairs"], 6);
     assert_eq!(r["agreement"], 1.0);
-    for j in lines(&a.join("compare/rejudged.jsonl")) {
+    for j in json_lines(&a.join("compare/rejudged.jsonl")) {
         assert_eq!(j["provenance"]["demo_hash"], s["demo_hash"]);
     }
 }
@@ -183,7 +171,7 @@ fn compare_re_creates_the_physics_of_a_rice_run() {
         ],
     );
     assert_eq!(o.code, 0, "{}\n{}", o.stdout, o.stderr);
-    let s = json(&a.join("summary.json"));
+    let s = json_file(&a.join("summary.json"));
     let p = &s["provenance"];
     assert_eq!(p["physics"]["rate_hz"], 100.0);
     assert_eq!(p["pile_seed"], 2);
@@ -203,8 +191,8 @@ fn compare_re_creates_the_physics_of_a_rice_run() {
         ],
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
-    let recorded = lines(&a.join("verdicts.jsonl"));
-    let rejudged = lines(&a.join("compare/rejudged.jsonl"));
+    let recorded = json_lines(&a.join("verdicts.jsonl"));
+    let rejudged = json_lines(&a.join("compare/rejudged.jsonl"));
     assert_eq!(rejudged.len(), 1);
     assert_eq!(
         rejudged[0]["measurements"]["target_mass_g"], recorded[0]["measurements"]["target_mass_g"],

@@ -1,7 +1,7 @@
 //! The feeding-2d task: the paper's 2D world, a demonstration (the scene's
 //! file, `--demo`, or drawn from the scene's generator), the geometric oracle.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use psps::{CandidateFactory, Trajectory};
 use psps_oracles::geometric::GeometricOracle;
@@ -9,17 +9,21 @@ use psps_oracles::provenance::Provenance;
 use psps_sim::feeding2d::{self, Scene2d, World2d};
 
 use super::error::TaskError;
-use super::setup::{absolute, file_hash, DemoSource, Overrides};
+use super::setup::{absolute, file_hash, DemoSource, Overrides, TaskBase};
 
 /// The feeding-2d task (units: px, s).
 pub struct Feeding2dTask {
-    name: String,
-    scene_file: PathBuf,
+    base: TaskBase,
     scene: Scene2d,
-    demo: Trajectory,
-    demo_source: DemoSource,
-    factory: CandidateFactory,
-    provenance: Provenance,
+}
+
+impl std::ops::Deref for Feeding2dTask {
+    type Target = TaskBase;
+
+    /// The name, scene file, demo, factory and provenance every task has.
+    fn deref(&self) -> &TaskBase {
+        &self.base
+    }
 }
 
 impl Feeding2dTask {
@@ -91,24 +95,16 @@ impl Feeding2dTask {
             pile_seed: None,
         };
         Ok(Self {
-            name: name.to_string(),
-            scene_file,
+            base: TaskBase {
+                name: name.to_string(),
+                scene_file,
+                demo,
+                demo_source,
+                factory,
+                provenance,
+            },
             scene,
-            demo,
-            demo_source,
-            factory,
-            provenance,
         })
-    }
-
-    /// The scene's name (file stem).
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// The scene file.
-    pub fn scene_file(&self) -> &Path {
-        &self.scene_file
     }
 
     /// The parsed scene (world, bundled demo, generator, delta0 in px).
@@ -121,43 +117,9 @@ impl Feeding2dTask {
         &self.scene.world
     }
 
-    /// The demonstration (channels `x`, `y` in px; s).
-    pub fn demo(&self) -> &Trajectory {
-        &self.demo
-    }
-
-    /// Where the demonstration came from.
-    pub fn demo_source(&self) -> &DemoSource {
-        &self.demo_source
-    }
-
-    /// The candidate factory.
-    pub fn factory(&self) -> &CandidateFactory {
-        &self.factory
-    }
-
-    /// The candidate for `delta` (px, >= 0) with the base weights.
-    pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
-        super::setup::candidate(&self.factory, &self.demo, delta)
-    }
-
     /// The task's geometric oracle (success: the path enters the rice, then
     /// the target, and never crosses the table or a bowl wall).
     pub fn oracle(&self) -> GeometricOracle {
         GeometricOracle::new(self.scene.world.clone())
-    }
-
-    /// What the records of this task name.
-    pub fn provenance(&self) -> &Provenance {
-        &self.provenance
-    }
-
-    /// Wraps `teacher` so that every verdict goes to `path` with this task's provenance.
-    pub fn recorder<'a>(
-        &self,
-        teacher: Box<dyn psps::Teacher + 'a>,
-        path: &Path,
-    ) -> Result<Box<dyn psps::Teacher + 'a>, TaskError> {
-        super::setup::recorder(&self.name, &self.provenance, teacher, path)
     }
 }

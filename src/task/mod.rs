@@ -7,7 +7,7 @@
 //!
 //! ```text
 //! scene file + Overrides --Task::from_scene--> Task
-//!   Task::demo / factory / candidate(delta)        the search's inputs (rad or px)
+//!   Task::demo / factory / candidate(delta)        the search's inputs (rad or px; TaskBase)
 //!   RiceTask::prechecker / pile / oracle           the pre-check, the settled pile, the scale oracle
 //!   Feeding2dTask::oracle                          the geometric oracle
 //!   Task::provenance / recorder(out)               what every record names, the verdict writer
@@ -22,15 +22,12 @@ pub mod recreate;
 pub mod rice;
 pub mod setup;
 
-use std::path::{Path, PathBuf};
-
-use psps::{CandidateFactory, Teacher, Trajectory};
-use psps_oracles::provenance::Provenance;
+use psps::CandidateFactory;
 
 pub use error::TaskError;
 pub use feeding2d::Feeding2dTask;
 pub use rice::{Pile, RiceTask};
-pub use setup::{absolute, file_hash, DemoSource, Overrides, UrdfOverride};
+pub use setup::{absolute, file_hash, DemoSource, Overrides, TaskBase, UrdfOverride};
 
 use crate::scene::Scene;
 
@@ -40,6 +37,18 @@ pub enum Task {
     Feeding2d(Box<Feeding2dTask>),
     /// Pepper serving rice in rapier3d with the scale oracle.
     RiceServing(Box<RiceTask>),
+}
+
+impl std::ops::Deref for Task {
+    type Target = TaskBase;
+
+    /// The name, scene file, demo, factory and provenance every task has.
+    fn deref(&self) -> &TaskBase {
+        match self {
+            Task::Feeding2d(t) => t,
+            Task::RiceServing(t) => t,
+        }
+    }
 }
 
 impl Task {
@@ -63,14 +72,6 @@ impl Task {
         })
     }
 
-    /// The scene's name (the file stem, e.g. `rice-serving`), used in records.
-    pub fn name(&self) -> &str {
-        match self {
-            Task::Feeding2d(t) => t.name(),
-            Task::RiceServing(t) => t.name(),
-        }
-    }
-
     /// The scene kind (`feeding-2d`, `rice-serving`).
     pub fn kind(&self) -> &'static str {
         match self {
@@ -87,38 +88,6 @@ impl Task {
         }
     }
 
-    /// The scene file.
-    pub fn scene_file(&self) -> &Path {
-        match self {
-            Task::Feeding2d(t) => t.scene_file(),
-            Task::RiceServing(t) => t.scene_file(),
-        }
-    }
-
-    /// The demonstration (channels in [`Self::unit`], times in s).
-    pub fn demo(&self) -> &Trajectory {
-        match self {
-            Task::Feeding2d(t) => t.demo(),
-            Task::RiceServing(t) => t.demo(),
-        }
-    }
-
-    /// Where the demonstration came from.
-    pub fn demo_source(&self) -> &DemoSource {
-        match self {
-            Task::Feeding2d(t) => t.demo_source(),
-            Task::RiceServing(t) => t.demo_source(),
-        }
-    }
-
-    /// The one candidate factory: search, pre-check, sweep and compare use it.
-    pub fn factory(&self) -> &CandidateFactory {
-        match self {
-            Task::Feeding2d(t) => t.factory(),
-            Task::RiceServing(t) => t.factory(),
-        }
-    }
-
     /// The scene's default initial delta ([`Self::unit`]).
     pub fn delta0(&self) -> f64 {
         match self {
@@ -126,35 +95,12 @@ impl Task {
             Task::RiceServing(t) => t.config().delta0(),
         }
     }
-
-    /// The candidate for `delta` ([`Self::unit`], >= 0) with the base weights.
-    pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
-        setup::candidate(self.factory(), self.demo(), delta)
-    }
-
-    /// What every record of this task names: scene, demo, URDF, physics,
-    /// food, threshold and pile seed.
-    pub fn provenance(&self) -> &Provenance {
-        match self {
-            Task::Feeding2d(t) => t.provenance(),
-            Task::RiceServing(t) => t.provenance(),
-        }
-    }
-
-    /// Wraps `teacher` so that every verdict is appended to `path` (created,
-    /// or truncated) as a JSON line with the candidate and this task's
-    /// provenance.
-    pub fn recorder<'a>(
-        &self,
-        teacher: Box<dyn Teacher + 'a>,
-        path: &Path,
-    ) -> Result<Box<dyn Teacher + 'a>, TaskError> {
-        setup::recorder(self.name(), self.provenance(), teacher, path)
-    }
 }
 
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
+
     use super::*;
     use crate::scene::{load, Located};
 

@@ -13,9 +13,9 @@ use psps_sim::rice::{RiceScene, SceneConfig, SettledScene};
 use psps_sim::robot::RobotModel;
 
 use super::error::TaskError;
+use super::setup::{absolute, file_hash, DemoSource, Overrides, TaskBase};
 use crate::exit::bad_input;
 use crate::scene::{Located, Scene};
-use super::setup::{absolute, file_hash, DemoSource, Overrides};
 
 /// The oracle's default success threshold: half the demo's mass (the paper's).
 pub const DEFAULT_THRESHOLD: f64 = 0.5;
@@ -60,18 +60,22 @@ pub struct Pile {
 /// The rice-serving task (units: rad, s, m, g).
 #[derive(Clone)]
 pub struct RiceTask {
-    name: String,
-    scene_file: PathBuf,
+    base: TaskBase,
     scene: RiceScene,
-    demo: Trajectory,
-    demo_source: DemoSource,
     urdf: PathBuf,
-    factory: CandidateFactory,
     threshold: f64,
     seed: u64,
     /// Settled on first use, then shared by every clone ([`RiceTask::with_seed`]).
     pile: Arc<Mutex<Option<Pile>>>,
-    provenance: Provenance,
+}
+
+impl std::ops::Deref for RiceTask {
+    type Target = TaskBase;
+
+    /// The name, scene file, demo, factory and provenance every task has.
+    fn deref(&self) -> &TaskBase {
+        &self.base
+    }
 }
 
 impl RiceTask {
@@ -160,19 +164,21 @@ impl RiceTask {
             pile_seed: Some(seed),
         };
         Ok(Self {
-            name: name.to_string(),
-            scene_file: path.to_path_buf(),
-            demo_source: DemoSource::File {
-                path: demo_file.display().to_string(),
+            base: TaskBase {
+                name: name.to_string(),
+                scene_file: path.to_path_buf(),
+                demo,
+                demo_source: DemoSource::File {
+                    path: demo_file.display().to_string(),
+                },
+                factory,
+                provenance,
             },
             scene,
-            demo,
             urdf,
-            factory,
             threshold,
             seed,
             pile: Arc::new(Mutex::new(None)),
-            provenance,
         })
     }
 
@@ -181,7 +187,7 @@ impl RiceTask {
     pub fn with_seed(&self, seed: u64) -> Self {
         let mut t = self.clone();
         t.seed = seed;
-        t.provenance.pile_seed = Some(seed);
+        t.base.provenance.pile_seed = Some(seed);
         t
     }
 
@@ -190,18 +196,8 @@ impl RiceTask {
     pub fn with_threshold(&self, threshold: f64) -> Result<Self, TaskError> {
         let mut t = self.clone();
         t.threshold = check_threshold(threshold)?;
-        t.provenance.threshold = Some(threshold);
+        t.base.provenance.threshold = Some(threshold);
         Ok(t)
-    }
-
-    /// The scene's name (file stem).
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// The scene file.
-    pub fn scene_file(&self) -> &Path {
-        &self.scene_file
     }
 
     /// The scene with the overrides applied (geometry in m, the robot, the physics).
@@ -227,26 +223,6 @@ impl RiceTask {
         &self.urdf
     }
 
-    /// The demonstration (joint angles in rad, times in s).
-    pub fn demo(&self) -> &Trajectory {
-        &self.demo
-    }
-
-    /// Where the demonstration came from.
-    pub fn demo_source(&self) -> &DemoSource {
-        &self.demo_source
-    }
-
-    /// The candidate factory.
-    pub fn factory(&self) -> &CandidateFactory {
-        &self.factory
-    }
-
-    /// The candidate for `delta` (rad, >= 0) with the base weights.
-    pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
-        super::setup::candidate(&self.factory, &self.demo, delta)
-    }
-
     /// The oracle's success threshold: a fraction of the demo's mass, in (0, 1].
     pub fn threshold(&self) -> f64 {
         self.threshold
@@ -266,7 +242,7 @@ impl RiceTask {
     /// demonstration as the reference.
     /// A limit out of range or a robot without the spoon's frames is an input error.
     pub fn prechecker(&self, limits: &PrecheckLimits) -> Result<Prechecker, TaskError> {
-        Prechecker::new(self.robot()?, self.scene.geometry(), &self.demo, limits)
+        Prechecker::new(self.robot()?, self.scene.geometry(), self.demo(), limits)
             .map_err(|e| TaskError::input(&e))
     }
 
@@ -302,7 +278,7 @@ impl RiceTask {
     pub fn oracle_on<'a>(&self, settled: SettledScene) -> Result<ScaleOracle<'a>, TaskError> {
         ScaleOracle::with_settled(
             settled,
-            self.demo.clone(),
+            self.demo().clone(),
             ScaleConfig {
                 threshold: self.threshold,
                 pile_seed: 0,
@@ -310,19 +286,5 @@ impl RiceTask {
             },
         )
         .map_err(|e| TaskError::input(&e))
-    }
-
-    /// What the records of this task name.
-    pub fn provenance(&self) -> &Provenance {
-        &self.provenance
-    }
-
-    /// Wraps `teacher` so that every verdict goes to `path` with this task's provenance.
-    pub fn recorder<'a>(
-        &self,
-        teacher: Box<dyn psps::Teacher + 'a>,
-        path: &Path,
-    ) -> Result<Box<dyn psps::Teacher + 'a>, TaskError> {
-        super::setup::recorder(&self.name, &self.provenance, teacher, path)
     }
 }

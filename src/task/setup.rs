@@ -76,6 +76,87 @@ pub struct UrdfOverride {
     pub model: RobotModel,
 }
 
+/// What every task has, whatever its kind: its name, scene file, the
+/// demonstration and where it came from, the one candidate factory and the
+/// provenance its records carry. Each task holds one and derefs to it, so
+/// `task.demo()`, `task.candidate(delta)`, `task.recorder(..)` are the same
+/// on both kinds.
+#[derive(Debug, Clone)]
+pub struct TaskBase {
+    pub(super) name: String,
+    pub(super) scene_file: PathBuf,
+    pub(super) demo: Trajectory,
+    pub(super) demo_source: DemoSource,
+    pub(super) factory: CandidateFactory,
+    pub(super) provenance: Provenance,
+}
+
+impl TaskBase {
+    /// The scene's name (the file stem, e.g. `rice-serving`), used in records.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The scene file.
+    pub fn scene_file(&self) -> &Path {
+        &self.scene_file
+    }
+
+    /// The demonstration (channels in the task's unit, px or rad; times in s).
+    pub fn demo(&self) -> &Trajectory {
+        &self.demo
+    }
+
+    /// Where the demonstration came from.
+    pub fn demo_source(&self) -> &DemoSource {
+        &self.demo_source
+    }
+
+    /// The one candidate factory: search, pre-check, sweep and compare use it.
+    pub fn factory(&self) -> &CandidateFactory {
+        &self.factory
+    }
+
+    /// The candidate for `delta` (the task's unit, >= 0) with the base weights.
+    pub fn candidate(&self, delta: f64) -> Result<Trajectory, TaskError> {
+        candidate(&self.factory, &self.demo, delta)
+    }
+
+    /// `traj` drives this task's channels (the demo's, in order), else bad
+    /// input: "`what` has channels [..], but the KIND scene FILE drives [..]".
+    /// Checked before any physics (a 2D path given to a rice-serving scene).
+    pub fn check_channels(&self, traj: &Trajectory, what: &str) -> Result<(), TaskError> {
+        let want = self.demo.names();
+        if traj.names() == want {
+            return Ok(());
+        }
+        Err(TaskError::Input(format!(
+            "{what} has channels [{}], but the {} scene {} drives [{}]",
+            traj.names().join(", "),
+            self.provenance.kind,
+            self.scene_file.display(),
+            want.join(", ")
+        )))
+    }
+
+    /// What every record of this task names: scene, demo, URDF, physics,
+    /// food, threshold and pile seed.
+    pub fn provenance(&self) -> &Provenance {
+        &self.provenance
+    }
+
+    /// Wraps `teacher` so that every verdict is appended to `path` (created,
+    /// or truncated) as a JSON line with the candidate and this task's
+    /// provenance.
+    pub fn recorder<'a>(
+        &self,
+        teacher: Box<dyn Teacher + 'a>,
+        path: &Path,
+    ) -> Result<Box<dyn Teacher + 'a>, TaskError> {
+        recorder(&self.name, &self.provenance, teacher, path)
+    }
+}
+
 /// `factory`'s distance weights are valid, else bad input naming `--endpoint-weight`.
 pub fn check_factory(factory: &CandidateFactory) -> Result<(), TaskError> {
     factory
