@@ -513,29 +513,44 @@ fn rice_run(dir: &Path, teacher: &str, extra: &[&str]) -> Vec<serde_json::Value>
 }
 
 /// Also the re-judging path of `fitted:FILE`: the run's verdicts without
-/// their masses (as a person's file is) are re-judged on the run's pile,
-/// bit for bit the masses the run measured, before the fit refuses one
-/// verdict as too few.
+/// their masses (as a person's file is) are re-judged on the run's pile. One
+/// verdict is refused as too few, and that failed run leaves nothing; three
+/// (answered so that a curve can be fitted) give a run whose
+/// `fitted_rejudged.jsonl` holds, bit for bit, the masses the first run
+/// measured for the same candidates.
 #[test]
 fn lenient_on_rice_serving_judges_by_its_fraction() {
     let d = tmp();
-    let v = rice_run(d.path(), "lenient:f=0.3", &["--iterations", "1"]);
+    let v = rice_run(d.path(), "lenient:f=0.3", &["--iterations", "3"]);
+    assert_eq!(v.len(), 3);
     assert_eq!(v[0]["teacher"], "lenient:f=0.3");
     check_mass_rule(&v, "target_mass_g", |m| {
         0.3 * m["demo_mass_g"].as_f64().unwrap()
     });
 
-    let person: Vec<String> = v
-        .iter()
-        .map(|r| {
-            let mut r = r.clone();
-            r["measurements"] = serde_json::json!({});
-            r["teacher"] = "person".into();
-            r.to_string() + "\n"
-        })
-        .collect();
-    let file = crate::util::write(d.path(), "person.jsonl", &person.concat());
-    let o = rice(d.path(), &format!("fitted:{}", file.display()), &[], "fit");
+    let mass = |r: &serde_json::Value| r["measurements"]["target_mass_g"].as_f64().unwrap();
+    // A person's file: no masses; answers success, failure, success by
+    // increasing mass (neither separated nor reversed: a curve fits).
+    let mut by_mass: Vec<usize> = (0..v.len()).collect();
+    by_mass.sort_by(|&i, &j| mass(&v[i]).total_cmp(&mass(&v[j])));
+    assert!(
+        mass(&v[by_mass[0]]) < mass(&v[by_mass[1]]) && mass(&v[by_mass[1]]) < mass(&v[by_mass[2]]),
+        "three different masses: {v:?}"
+    );
+    let person = |records: &[usize]| -> String {
+        records
+            .iter()
+            .map(|&i| {
+                let mut r = v[i].clone();
+                r["measurements"] = serde_json::json!({});
+                r["teacher"] = "person".into();
+                r["success"] = (by_mass[1] != i).into();
+                r.to_string() + "\n"
+            })
+            .collect()
+    };
+    let one = crate::util::write(d.path(), "person.jsonl", &person(&[0]));
+    let o = rice(d.path(), &format!("fitted:{}", one.display()), &[], "fit");
     crate::util::assert_bad_input(
         &o,
         &["person.jsonl", "1 verdict(s) with a mass: at least 3"],
@@ -546,6 +561,33 @@ fn lenient_on_rice_serving_judges_by_its_fraction() {
         !d.path().join("fit").exists(),
         "a failed run leaves no --out"
     );
+
+    let three = crate::util::write(d.path(), "person3.jsonl", &person(&[0, 1, 2]));
+    let o = rice(
+        d.path(),
+        &format!("fitted:{}", three.display()),
+        &["--iterations", "1"],
+        "fit3",
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let rj = verdict_lines(&d.path().join("fit3/fitted_rejudged.jsonl"));
+    assert_eq!(rj.len(), 3);
+    for r in &v {
+        let again = rj
+            .iter()
+            .find(|x| x["candidate_id"] == r["candidate_id"])
+            .unwrap_or_else(|| panic!("{} re-judged", r["candidate_id"]));
+        assert_eq!(
+            mass(again).to_bits(),
+            mass(r).to_bits(),
+            "the same candidate on the same pile weighs the same: {again} vs {r}"
+        );
+    }
+    let model: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(d.path().join("fit3/fitted_model.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(model["fit"].is_object(), "{model}");
 }
 
 #[test]
