@@ -411,9 +411,24 @@ fn a_failed_run_keeps_the_earlier_results() {
     assert_ne!(o.code, 0, "{}", o.stdout);
     assert!(o.stderr.contains("no recorded verdict"), "{}", o.stderr);
     unchanged("failed replay");
-    // With --overwrite a run that succeeds replaces them.
+    // A killed run's staging folder (its process gone) beside --out: the
+    // next run into it removes it and says so; with --overwrite a run that
+    // succeeds replaces the results.
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let dead = child.id();
+    child.wait().unwrap();
+    let stale = cwd.path().join(format!(".out.partial-{dead}"));
+    std::fs::create_dir_all(&stale).unwrap();
+    std::fs::write(stale.join("summary.json"), "killed").unwrap();
     let o = run(&["--overwrite", "--delta0", "4"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(!stale.exists(), "the stale staging folder is removed");
+    assert!(
+        o.stderr.contains(&format!(".out.partial-{dead}"))
+            && o.stderr.contains("no longer running"),
+        "{}",
+        o.stderr
+    );
     assert_ne!(std::fs::read(out.join("summary.json")).unwrap(), before[0]);
     let s = summary(&out);
     assert_eq!(s["deltas"][0], 4.0);
