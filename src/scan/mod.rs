@@ -75,57 +75,7 @@ pub struct ScanArgs {
     pub candidate: crate::run::CandidateArgs,
 }
 
-/// Parses `--deltas`: `A..B:STEP` (inclusive of B within a millionth of a
-/// step) or a comma list; positive, sorted, no repeats. Values are rounded
-/// to 12 significant decimals so `0.02 + 3 x 0.005` is `0.035`.
-pub fn parse_deltas(text: &str) -> std::result::Result<Vec<f64>, String> {
-    let num = |s: &str| -> std::result::Result<f64, String> {
-        s.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("`{s}` is not a finite number"))
-    };
-    let round = |x: f64| (x * 1e12).round() / 1e12;
-    let mut d: Vec<f64> = if let Some((range, step)) = text.split_once(':') {
-        let (a, b) = range
-            .split_once("..")
-            .ok_or_else(|| format!("`{text}`: expected A..B:STEP, e.g. 0.02..0.2:0.005"))?;
-        let (a, b, step) = (num(a)?, num(b)?, num(step)?);
-        if step <= 0.0 {
-            return Err(format!("`{text}`: the step must be > 0"));
-        }
-        if b < a {
-            return Err(format!("`{text}`: B must be at least A"));
-        }
-        let n = ((b - a) / step + 1e-6).floor();
-        if n > 10_000.0 {
-            return Err(format!(
-                "`{text}` is {} deltas; at most 10000",
-                n as u64 + 1
-            ));
-        }
-        (0..=n as usize)
-            .map(|i| round(a + step * i as f64))
-            .collect()
-    } else {
-        text.split(',')
-            .filter(|s| !s.trim().is_empty())
-            .map(|s| num(s).map(round))
-            .collect::<std::result::Result<_, _>>()?
-    };
-    if d.is_empty() {
-        return Err("no deltas".into());
-    }
-    if let Some(x) = d.iter().find(|x| **x <= 0.0) {
-        return Err(format!("{x}: every delta must be > 0"));
-    }
-    d.sort_by(f64::total_cmp);
-    if let Some(w) = d.windows(2).find(|w| w[0] == w[1]) {
-        return Err(format!("{} is listed twice", w[0]));
-    }
-    Ok(d)
-}
+pub use crate::sweep::grid::parse_deltas;
 
 /// One rollout of a scan: a candidate (at `delta`) on one seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

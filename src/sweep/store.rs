@@ -23,7 +23,7 @@ use std::sync::Mutex;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::grid::{fnv1a, Grid, RunSpec};
+use super::grid::{fingerprint_of, Grid, RunSpec};
 
 /// One job of a batch kept in such a folder: a sweep run ([`RunSpec`]) or a
 /// scan's rollout (`crate::scan::ScanJob`). Its id names its row.
@@ -41,12 +41,6 @@ impl Job for RunSpec {
     fn canonical(&self) -> String {
         RunSpec::canonical(self)
     }
-}
-
-/// The fingerprint of a batch: FNV-1a of its sorted job ids, one a line.
-pub fn fingerprint_of(ids: &BTreeSet<String>) -> String {
-    let joined: Vec<&str> = ids.iter().map(String::as_str).collect();
-    format!("{:016x}", fnv1a(joined.join("\n").as_bytes()))
 }
 
 /// What one run found. Every field is deterministic for a given [`RunSpec`].
@@ -102,6 +96,28 @@ pub struct Row<J, R> {
 }
 
 /// One line of a sweep's `runs.jsonl`.
+impl RunOutcome {
+    /// The row of a run that could not complete.
+    pub fn failed(error: String) -> Self {
+        Self {
+            deltas: Vec::new(),
+            successes: Vec::new(),
+            bracket_lo: 0.0,
+            bracket_hi: None,
+            best_delta: None,
+            demo_cost: 0.0,
+            best_cost: 0.0,
+            cost_ratio: None,
+            failures: 0,
+            queries_to_first_failure: None,
+            final_mass_g: None,
+            error: Some(error),
+            budget_misses: Vec::new(),
+            true_success: None,
+        }
+    }
+}
+
 pub type RunRow = Row<RunSpec, RunOutcome>;
 
 /// One line of `timings.jsonl`.
