@@ -15,6 +15,7 @@ use plotters::prelude::*;
 use psps_sim::rice::calibrate::{
     self, GrainRow, Repose, ReposeOptions, SpoonOptions, SpoonTest, Target,
 };
+use psps_sim::rice::config::GrainShape;
 use psps_sim::rice::RiceScene;
 use serde::Serialize;
 
@@ -44,6 +45,23 @@ pub struct CalibrateArgs {
     /// the angular damping off; 0 switches the law off and keeps the preset's damping).
     #[arg(long, value_name = "MU")]
     pub rolling_friction: Option<f64>,
+    /// Override the preset's grain shape: sphere, clump2 or clump3. The grain keeps its volume
+    /// (the ball radius becomes the preset's radius / cbrt(balls)) unless --radius is given.
+    #[arg(long, value_name = "SHAPE")]
+    pub shape: Option<String>,
+    /// Override the preset's ball radius (m).
+    #[arg(long, value_name = "M")]
+    pub radius: Option<f64>,
+    /// Override the preset's angular damping (1/s).
+    #[arg(long, value_name = "D")]
+    pub angular_damping: Option<f64>,
+    /// Set the scene's contact stiffness: physics.contact_natural_frequency (Hz; rapier's
+    /// default 30, against fixed bodies twice it).
+    #[arg(long, value_name = "HZ")]
+    pub contact_hz: Option<f64>,
+    /// Set physics.contact_damping_ratio (rapier's default 10).
+    #[arg(long, value_name = "Z")]
+    pub contact_damping: Option<f64>,
     /// Skip the bulk-density test.
     #[arg(long)]
     pub no_bulk: bool,
@@ -59,6 +77,9 @@ struct Report<'a> {
     rate_hz: f64,
     solver_iterations: usize,
     radius_m: f64,
+    shape: GrainShape,
+    contact_natural_frequency_hz: Option<f64>,
+    contact_damping_ratio: Option<f64>,
     friction: f64,
     angular_damping: f64,
     rolling_friction: Option<f64>,
@@ -96,7 +117,59 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
             args.grains
         )));
     }
-    cfg.food = args.food.clone();
+    cfg.set_food(&args.food);
+    let shape = match args.shape.as_deref() {
+        None => None,
+        Some("sphere") => Some(GrainShape::Sphere),
+        Some("clump2") => Some(GrainShape::Clump2),
+        Some("clump3") => Some(GrainShape::Clump3),
+        Some(other) => {
+            return Err(bad_input(format!(
+                "--shape {other}: expected sphere, clump2 or clump3"
+            )))
+        }
+    };
+    for (flag, v) in [
+        ("--radius", args.radius),
+        ("--angular-damping", args.angular_damping),
+        ("--contact-hz", args.contact_hz),
+        ("--contact-damping", args.contact_damping),
+    ] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v >= 0.0)
+                || (v == 0.0 && flag != "--angular-damping" && flag != "--contact-damping")
+            {
+                return Err(bad_input(format!(
+                    "{flag} {v}: expected a finite number > 0{}",
+                    if flag == "--angular-damping" || flag == "--contact-damping" {
+                        " (or 0)"
+                    } else {
+                        ""
+                    }
+                )));
+            }
+        }
+    }
+    {
+        let f = cfg.food_presets.get_mut(&args.food).expect("checked above");
+        if let Some(sh) = shape {
+            let old = f.shape.balls() as f64;
+            f.shape = sh;
+            f.radius *= (old / sh.balls() as f64).cbrt();
+        }
+        if let Some(r) = args.radius {
+            f.radius = r;
+        }
+        if let Some(d) = args.angular_damping {
+            f.angular_damping = d;
+        }
+    }
+    if args.contact_hz.is_some() {
+        cfg.physics.contact_natural_frequency = args.contact_hz;
+    }
+    if args.contact_damping.is_some() {
+        cfg.physics.contact_damping_ratio = args.contact_damping;
+    }
     if let Some(mu) = args.rolling_friction {
         let f = cfg.food_presets.get_mut(&args.food).expect("checked above");
         if mu > 0.0 {
@@ -108,10 +181,20 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
     }
     let scene = RiceScene::spoon_only(cfg, &loc.path).map_err(|e| {
         bad_input(format!(
-            "{e} (with --food {}{})",
+            "{e} (with --food {}{}{})",
             args.food,
             args.rolling_friction
-                .map_or(String::new(), |m| format!(", --rolling-friction {m}"))
+                .map_or(String::new(), |m| format!(", --rolling-friction {m}")),
+            if args.shape.is_some()
+                || args.radius.is_some()
+                || args.angular_damping.is_some()
+                || args.contact_hz.is_some()
+                || args.contact_damping.is_some()
+            {
+                " and the shape/radius/damping/contact flags"
+            } else {
+                ""
+            }
         ))
     })?;
     let cfg = scene.config();
@@ -123,11 +206,20 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
     std::fs::create_dir_all(out.join("repose"))
         .map_err(|e| internal(format!("creating {}", out.display()), e))?;
     println!(
-        "psps calibrate: food {:?} of {} at {} Hz, {} solver iterations: r {} mm, friction {}, angular damping {}, rolling friction {}",
+        "psps calibrate: food {:?} of {} at {} Hz, {} solver iterations, contacts {}: {:?} of r {} mm, friction {}, angular damping {}, rolling friction {}",
         args.food,
         loc.path.display(),
         cfg.physics.rate_hz,
         cfg.physics.solver_iterations,
+        match (cfg.physics.contact_natural_frequency, cfg.physics.contact_damping_ratio) {
+            (None, None) => "rapier's defaults".to_string(),
+            (f, z) => format!(
+                "{} Hz, damping ratio {}",
+                f.map_or("30".into(), |f| f.to_string()),
+                z.map_or("10".into(), |z| z.to_string())
+            ),
+        },
+        food.shape,
         food.radius * 1e3,
         food.friction,
         food.angular_damping,
@@ -272,6 +364,9 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
         rate_hz: cfg.physics.rate_hz,
         solver_iterations: cfg.physics.solver_iterations,
         radius_m: food.radius,
+        shape: food.shape,
+        contact_natural_frequency_hz: cfg.physics.contact_natural_frequency,
+        contact_damping_ratio: cfg.physics.contact_damping_ratio,
         friction: food.friction,
         angular_damping: food.angular_damping,
         rolling_friction: food.rolling_friction,

@@ -108,7 +108,7 @@ impl RiceTask {
             config.physics.solver_iterations = n;
         }
         if let Some(f) = &o.food {
-            config.food = f.clone();
+            config.set_food(f);
         }
         let flagged = o.physics_rate_hz.is_some() || o.solver_iterations.is_some();
         let base = path.parent().unwrap_or(Path::new("")).to_path_buf();

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::config::{FoodConfig, Pour, SceneError};
 use super::geometry::Piece;
-use super::particles::{Grains, TAG_PARTICLE, TAG_STATIC};
+use super::particles::{GrainMaker, Grains, TAG_PARTICLE, TAG_STATIC};
 use super::rolling::{self, RollingLaw};
 use super::world::{piece_collider, RiceScene};
 use crate::convert;
@@ -40,7 +40,7 @@ impl Target {
 /// no measurement is known to us.
 pub fn repose_target(food_name: &str) -> Option<Target> {
     match food_name {
-        "rice" => Some(Target {
+        "rice" | "rice-clump" => Some(Target {
             lo: 30.0,
             hi: 40.0,
             source: "US long-grain rough rice, 12-21% moisture: emptying 32.7-39.7 deg, piling 29.6-36.9 deg (Applied Engineering in Agriculture, doi 10.13031/aea.13156)",
@@ -147,7 +147,7 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
     let cfg = scene.config();
     let mut w = scene.new_world();
     let r = food.radius;
-    let grain_v = grain_volume(r);
+    let grain_v = super::config::grain_volume_m3(food);
     let cone_r = (3.0 * opts.grains as f64 * grain_v
         / (0.6 * std::f64::consts::PI * 35f64.to_radians().tan()))
     .cbrt();
@@ -192,11 +192,11 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
     }
     let act = Grains::activation(&cfg.physics);
     let mut grains = Grains::new(r, food);
-    let collider = grain_collider(food);
+    let maker = GrainMaker::new(food);
     let law = RollingLaw::of(food);
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let dt = w.integration_parameters.dt as f64;
-    let outlet = 2.5 * r;
+    let outlet = 2.5 * maker.reach();
     let cap = (opts.settle_cap_s / dt).ceil() as usize;
     let mut poured = 0usize;
     let mut steps = 0usize;
@@ -212,8 +212,7 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
     while since_last < cap {
         if poured < opts.grains {
             let pour = SlowPour {
-                radius: r,
-                collider: &collider,
+                maker: &maker,
                 act: &act,
                 floor_z: 2.0 * r,
             };
@@ -240,7 +239,7 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
             break;
         }
     }
-    let rows = live_rows(&grains, &w, r, |p| p[2] > r);
+    let rows = live_rows(&grains, &w, &maker, |p| p[2] > r);
     let (profile, fit) = flank(&rows, r, plate_r);
     let peak_z_m = profile.iter().map(|b| b.1).fold(0.0, f64::max);
     let height_m = peak_z_m - 2.0 * r;
@@ -251,7 +250,7 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
         peak_z_m,
         plate_radius_m: plate_r,
         poured,
-        on_plate: rows.len(),
+        on_plate: rows.len() / maker.shape.balls(),
         profile,
         fit,
         sim_time_s: steps as f64 * dt,
@@ -266,8 +265,7 @@ pub fn angle_of_repose(scene: &RiceScene, food: &FoodConfig, opts: &ReposeOption
 /// the grains at rest (slower than 5 cm/s; `floor_z` when none rests),
 /// never within reach of a falling grain.
 struct SlowPour<'a> {
-    radius: f64,
-    collider: &'a ColliderBuilder,
+    maker: &'a GrainMaker,
     act: &'a RigidBodyActivation,
     floor_z: f64,
 }
@@ -282,7 +280,7 @@ impl SlowPour<'_> {
         spot: &mut dyn FnMut(&mut ChaCha8Rng) -> (f64, f64),
         left: usize,
     ) -> usize {
-        let r = self.radius;
+        let r = self.maker.reach();
         let reach2 = (2.05 * r).powi(2) as f32;
         // the top of the resting grains, and the falling ones
         let mut top = self.floor_z;
@@ -308,17 +306,13 @@ impl SlowPour<'_> {
             if falling.iter().any(|q| (*q - p).length_squared() < reach2) {
                 continue;
             }
-            grains.insert(w, p, self.collider.clone(), self.act);
+            let rot = self.maker.orientation(rng);
+            grains.insert(w, p, rot, self.maker, self.act);
             falling.push(p);
             dropped += 1;
         }
         dropped
     }
-}
-
-/// Volume of a grain of radius `r` (m^3).
-fn grain_volume(r: f64) -> f64 {
-    4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
 }
 
 fn grain_collider(food: &FoodConfig) -> ColliderBuilder {
@@ -328,18 +322,39 @@ fn grain_collider(food: &FoodConfig) -> ColliderBuilder {
         .restitution(food.restitution as f32)
 }
 
+/// The balls of the live grains whose centre `keep`s: one row per ball
+/// (a clump gives 2-3 rows).
 fn live_rows(
     grains: &Grains,
     w: &PhysicsWorld,
-    r: f64,
+    maker: &GrainMaker,
     keep: impl Fn(&[f64; 3]) -> bool,
 ) -> Vec<GrainRow> {
+    let r = maker.radius;
     (0..grains.len())
         .filter(|i| !grains.lost[*i])
-        .map(|i| convert::to_arr(grains.position(w, i)))
-        .filter(|p| keep(p))
-        .map(|p| [p[0], p[1], p[2], r])
+        .filter(|i| keep(&convert::to_arr(grains.position(w, *i))))
+        .flat_map(|i| ball_rows(grains, w, i, r))
         .collect()
+}
+
+/// The balls of grain `i`: (x, y, z, radius) each (m).
+fn ball_rows(grains: &Grains, w: &PhysicsWorld, i: usize, r: f64) -> Vec<GrainRow> {
+    let body = grains.bodies[i].map(|h| &w.bodies[h]);
+    match body {
+        Some(b) if b.colliders().len() > 1 => b
+            .colliders()
+            .iter()
+            .map(|c| {
+                let p = convert::to_arr(w.colliders[*c].translation());
+                [p[0], p[1], p[2], r]
+            })
+            .collect(),
+        _ => {
+            let p = convert::to_arr(grains.position(w, i));
+            vec![[p[0], p[1], p[2], r]]
+        }
+    }
 }
 
 /// The heap's surface profile (the highest grain top per radial bin of one
@@ -428,9 +443,10 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
     let mut cfg = scene.config().clone();
     let src = &scene.geometry().source;
     let r = cfg.food().radius;
-    let grain_v = grain_volume(r);
+    let grain_v = super::config::grain_volume_m3(cfg.food());
     let cup_v = src.inner_area() * (src.rim_z - src.floor_top_z);
     cfg.particles.count = (0.98 * cup_v / grain_v).floor() as usize;
+    cfg.particles.fill_mass_g = None;
     // a collar: the walls raised by half the cup's depth hold the overfill
     // (the pile fits them at the densest packing), the strike is at the rim
     cfg.source.depth *= 1.5;
@@ -552,16 +568,20 @@ pub fn spoon_test(scene: &RiceScene, food: &FoodConfig, opts: &SpoonOptions) -> 
     }
     let [lo, hi] = [spoon.inner_min, spoon.inner_max];
     let rim_local = spoon.bowl_center[2] + cfg.spoon.bowl_depth / 2.0;
-    let grain_v = grain_volume(r);
+    let grain_v = super::config::grain_volume_m3(food);
     let inner_v = (hi[0] - lo[0]) * (hi[1] - lo[1]) * cfg.spoon.bowl_depth;
     let to_pour = ((2.0 * inner_v / grain_v).ceil() as usize).max(10);
     let act = Grains::activation(&cfg.physics);
     let mut grains = Grains::new(r, food);
-    let collider = grain_collider(food);
+    let maker = GrainMaker::new(food);
     let law = RollingLaw::of(food);
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let dt = w.integration_parameters.dt as f64;
-    let (half_l, half_w) = ((hi[0] - lo[0]) / 2.0 - r, (hi[1] - lo[1]) / 2.0 - r);
+    let big = maker.reach();
+    let (half_l, half_w) = (
+        ((hi[0] - lo[0]) / 2.0 - big).max(0.0),
+        ((hi[1] - lo[1]) / 2.0 - big).max(0.0),
+    );
     let mut over_bowl = |rng: &mut ChaCha8Rng| {
         (
             rng.random_range(-half_l..=half_l),
@@ -569,8 +589,7 @@ pub fn spoon_test(scene: &RiceScene, food: &FoodConfig, opts: &SpoonOptions) -> 
         )
     };
     let pour = SlowPour {
-        radius: r,
-        collider: &collider,
+        maker: &maker,
         act: &act,
         floor_z: bowl.z - cfg.spoon.bowl_depth / 2.0,
     };
@@ -633,10 +652,7 @@ pub fn spoon_test(scene: &RiceScene, food: &FoodConfig, opts: &SpoonOptions) -> 
     let g_each = super::config::grain_mass_g(food);
     let rows: Vec<GrainRow> = held_ix
         .iter()
-        .map(|&i| {
-            let p = convert::to_arr(grains.position(&w, i));
-            [p[0], p[1], p[2], r]
-        })
+        .flat_map(|&i| ball_rows(&grains, &w, i, r))
         .collect();
     let level = held_ix
         .iter()

@@ -68,6 +68,11 @@ pub const DEFAULT_DELTA0: f64 = 0.1;
 pub struct SceneConfig {
     /// Must be `"rice-serving"`.
     pub kind: String,
+    /// The base scene file this one lays its keys over (relative to this
+    /// file's folder): its tables merge key by key with this file's, see
+    /// [`SceneConfig::from_toml_str`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extends: Option<PathBuf>,
     /// Pepper URDF, relative to the scene file's folder.
     pub urdf: PathBuf,
     /// Demonstration CSV, relative to the scene file's folder.
@@ -126,6 +131,17 @@ pub struct PhysicsConfig {
     /// which contacts are generated ahead of touching (rapier's default 0.02).
     #[serde(default = "default_prediction")]
     pub prediction_distance: f64,
+    /// Natural frequency (Hz) of rapier's contact constraints between two
+    /// moving bodies (`IntegrationParameters::contact_softness`); contacts
+    /// with a fixed body get twice it (`static_contact_softness`), as in
+    /// rapier's defaults. Higher is stiffer: grains overlap less under load.
+    /// Absent: rapier's defaults (30 Hz, 60 Hz against fixed bodies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_natural_frequency: Option<f64>,
+    /// Damping ratio of those contact constraints (both kinds). Absent:
+    /// rapier's default 10.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_damping_ratio: Option<f64>,
 }
 
 fn one() -> usize {
@@ -140,8 +156,16 @@ fn default_prediction() -> f64 {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticlesConfig {
-    /// Number of grains (spheres).
+    /// Number of grains (spheres or clumps) of the scene's own `food`; give
+    /// it or `fill_mass_g`, not both. With another food (`--food`, a sweep's
+    /// food axis: [`SceneConfig::set_food`]) the count follows the same mass.
+    /// After reading, always the count in use.
+    #[serde(default)]
     pub count: usize,
+    /// The mass of grains to pour (g): the count is the nearest whole number
+    /// of grains of the selected food (at least 1). Instead of `count`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fill_mass_g: Option<f64>,
     /// Fill fraction of the loose pile, used to check that `count` grains fit
     /// the container (random loose packing of spheres is about 0.55-0.6).
     pub packing: f64,
@@ -167,12 +191,69 @@ pub enum Pour {
     Rain,
 }
 
+/// The shape of a grain: one ball, or a rigid clump of balls of the food's
+/// radius in a row, each touching the next (the usual DEM model of an
+/// elongated grain such as rice). A clump resists rolling by its shape.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GrainShape {
+    /// One ball.
+    #[default]
+    Sphere,
+    /// Two balls: a grain 4 r long and 2 r wide (aspect 2).
+    Clump2,
+    /// Three balls: a grain 6 r long and 2 r wide (aspect 3; dry rice
+    /// measures 7.43 x 2.75 x 2.53 mm, aspect 2.8).
+    Clump3,
+}
+
+impl GrainShape {
+    /// Number of balls.
+    pub fn balls(self) -> usize {
+        match self {
+            GrainShape::Sphere => 1,
+            GrainShape::Clump2 => 2,
+            GrainShape::Clump3 => 3,
+        }
+    }
+
+    /// The balls' centres along the grain's own X axis (m), for balls of
+    /// radius `r`; the grain's centre (and centre of mass) at 0. The first
+    /// is the middle ball of a clump of three.
+    pub fn offsets(self, r: f64) -> Vec<f64> {
+        match self {
+            GrainShape::Sphere => vec![0.0],
+            GrainShape::Clump2 => vec![-r, r],
+            GrainShape::Clump3 => vec![0.0, -2.0 * r, 2.0 * r],
+        }
+    }
+
+    /// Radius of the smallest sphere around the grain's centre that holds
+    /// it (m), for balls of radius `r`: `r` for a sphere.
+    pub fn bounding_radius(self, r: f64) -> f64 {
+        match self {
+            GrainShape::Sphere => r,
+            GrainShape::Clump2 => 2.0 * r,
+            GrainShape::Clump3 => 3.0 * r,
+        }
+    }
+
+    /// Whether this is the default (one ball), for `skip_serializing_if`.
+    pub fn is_sphere(&self) -> bool {
+        *self == GrainShape::Sphere
+    }
+}
+
 /// The material of the grains.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FoodConfig {
-    /// Grain radius (m). A grain stands for a small clump of rice.
+    /// Ball radius (m). A spherical grain stands for a small clump of rice;
+    /// a clump's balls each have this radius.
     pub radius: f64,
+    /// The grain's shape [default: `"sphere"`].
+    #[serde(default, skip_serializing_if = "GrainShape::is_sphere")]
+    pub shape: GrainShape,
     /// Grain density (kg/m³).
     pub density: f64,
     /// Coulomb friction coefficient (grain-grain and grain-wall).
@@ -341,7 +422,13 @@ pub struct BoundsConfig {
 }
 
 impl SceneConfig {
-    /// Parses a scene from TOML text; `file` labels errors.
+    /// Parses a scene from TOML text; `file` labels errors and locates an
+    /// `extends = "BASE.toml"` base: the base file's tables with this
+    /// file's keys laid over them, key by key (a table merges into the
+    /// base's table, any other value replaces the base's); a
+    /// `particles.count` or `particles.fill_mass_g` replaces the base's
+    /// either. The base's relative paths (`urdf`, `demo`) keep pointing
+    /// where they pointed from the base's folder. One level only.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, SceneError> {
         // Another kind of scene (feeding-2d) would otherwise fail on its first unknown field, which
         // says nothing of the real mistake.
@@ -350,12 +437,90 @@ impl SceneConfig {
                 check_kind(kind, file)?;
             }
         }
-        let cfg: SceneConfig = toml::from_str(text).map_err(|e| SceneError::Parse {
+        let parse = |e: toml::de::Error| SceneError::Parse {
             file: file.to_path_buf(),
             message: e.to_string(),
-        })?;
+        };
+        let table: toml::Table = text.parse().map_err(parse)?;
+        let mut cfg: SceneConfig = match table.get("extends") {
+            None => toml::from_str(text).map_err(parse)?,
+            Some(base) => {
+                let merged = extend(table.clone(), base, file)?;
+                let mut c: SceneConfig = merged.try_into().map_err(parse)?;
+                c.extends = base.as_str().map(PathBuf::from);
+                c
+            }
+        };
+        cfg.resolve_count(file)?;
         cfg.validate(file)?;
         Ok(cfg)
+    }
+
+    /// Turns `particles.fill_mass_g` into `particles.count` (the nearest
+    /// whole number of grains of the selected food, at least 1); a file
+    /// that gives both, or neither, is refused.
+    fn resolve_count(&mut self, file: &Path) -> Result<(), SceneError> {
+        let bad = |message: String| SceneError::Invalid {
+            file: file.to_path_buf(),
+            field: "particles.fill_mass_g".into(),
+            message,
+        };
+        match (self.particles.count, self.particles.fill_mass_g) {
+            (0, None) => Err(SceneError::Invalid {
+                file: file.to_path_buf(),
+                field: "particles.count".into(),
+                message: "give the number of grains (`count`, >= 1) or their mass (`fill_mass_g`)"
+                    .into(),
+            }),
+            (n, Some(_)) if n > 0 => Err(bad(format!(
+                "give `count` ({n}) or `fill_mass_g`, not both"
+            ))),
+            (_, Some(m)) => {
+                if !(m.is_finite() && m > 0.0) {
+                    return Err(bad(format!("must be a finite mass > 0 (g), found {m}")));
+                }
+                let Some(food) = self.food_presets.get(&self.food) else {
+                    // validate() names the missing preset
+                    self.particles.count = 1;
+                    return Ok(());
+                };
+                if !(food.radius.is_finite() && food.radius > 0.0) {
+                    // validate() names the radius
+                    self.particles.count = 1;
+                    return Ok(());
+                }
+                self.particles.count = grains_of_mass(m, grain_mass_g(food));
+                Ok(())
+            }
+            (_, None) => Ok(()),
+        }
+    }
+
+    /// Selects another food preset (a key of `food_presets`; validate()
+    /// refuses an unknown one) keeping the scene's fill mass: the grain count
+    /// becomes the nearest whole number of the new food's grains in
+    /// `fill_mass_g`, or, for a scene that gives `count`, in the mass of that
+    /// many grains of its own food. The same food keeps the count as it is.
+    pub fn set_food(&mut self, name: &str) {
+        if name == self.food {
+            return;
+        }
+        let (Some(old), Some(new)) = (
+            self.food_presets.get(&self.food),
+            self.food_presets.get(name),
+        ) else {
+            self.food = name.to_string();
+            return;
+        };
+        let mass = self
+            .particles
+            .fill_mass_g
+            .unwrap_or(self.particles.count as f64 * grain_mass_g(old));
+        let m_new = grain_mass_g(new);
+        if m_new.is_finite() && m_new > 0.0 && mass.is_finite() {
+            self.particles.count = grains_of_mass(mass, m_new);
+        }
+        self.food = name.to_string();
     }
 
     /// Reads and validates a scene file.
@@ -445,6 +610,23 @@ impl SceneConfig {
                 ),
             ));
         }
+        if let Some(f) = p.contact_natural_frequency {
+            pos("physics.contact_natural_frequency", f)?;
+            // the constraint's spring must be resolved by a substep: above
+            // the substep rate it would only add noise
+            let sub = p.rate_hz * p.solver_iterations as f64;
+            if f > sub {
+                return Err(bad(
+                    "physics.contact_natural_frequency",
+                    format!(
+                        "{f} Hz is above the solver's substep rate {sub} Hz (rate_hz x solver_iterations)"
+                    ),
+                ));
+            }
+        }
+        if let Some(z) = p.contact_damping_ratio {
+            nonneg("physics.contact_damping_ratio", z)?;
+        }
         if !self.food_presets.contains_key(&self.food) {
             return Err(bad(
                 "food",
@@ -468,6 +650,15 @@ impl SceneConfig {
                 ));
             }
             nonneg(&fld("angular_damping"), f.angular_damping)?;
+            if f.rolling_friction.is_some() && f.shape != GrainShape::Sphere {
+                return Err(bad(
+                    &fld("rolling_friction"),
+                    format!(
+                        "the rolling law is for spheres; a {:?} grain resists rolling by its shape: drop the field",
+                        f.shape
+                    ),
+                ));
+            }
             if let Some(mu) = f.rolling_friction {
                 nonneg(&fld("rolling_friction"), mu)?;
                 if mu > 1.0 {
@@ -623,7 +814,16 @@ impl SceneConfig {
         let food = self.food();
         let r = food.radius;
         let src = &self.source;
-        if 2.0 * r >= src.inner_diameter / 2.0 {
+        if food.shape != GrainShape::Sphere && self.freeze.enabled {
+            return Err(bad(
+                "freeze.enabled",
+                format!(
+                    "freezing keeps one collider per grain; the food {:?} is a {:?} clump: set it false",
+                    self.food, food.shape
+                ),
+            ));
+        }
+        if 2.0 * food.shape.bounding_radius(r) >= src.inner_diameter / 2.0 {
             return Err(bad(
                 &format!("food_presets.{}.radius", self.food),
                 format!(
@@ -632,7 +832,10 @@ impl SceneConfig {
                 ),
             ));
         }
-        let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        let grain_v = match food.shape {
+            GrainShape::Sphere => 4.0 / 3.0 * std::f64::consts::PI * r.powi(3),
+            _ => grain_volume_m3(food),
+        };
         let pile_v = pc.count as f64 * grain_v / pc.packing;
         let area = polygon_area(src.inner_diameter / 2.0, src.sides);
         let pile_h = pile_v / area;
@@ -640,12 +843,19 @@ impl SceneConfig {
             return Err(bad(
                 "particles.count",
                 format!(
-                    "{} grains of radius {r} m (food {:?}) make a pile {pile_h:.3} m high at packing {}: more than the source container holds (depth {} m)",
-                    pc.count, self.food, pc.packing, src.depth
+                    "{} grains of radius {r} m (food {:?}) make a pile {pile_h:.3} m high at packing {}: more than the source container holds (depth {} m){}",
+                    pc.count, self.food, pc.packing, src.depth,
+                    if pc.fill_mass_g.is_none() {
+                        "; give `particles.fill_mass_g` instead of `count` to pour the same mass of any food"
+                    } else {
+                        ""
+                    }
                 ),
             ));
         }
-        if 2.0 * r > s.bowl_width.min(s.bowl_length) {
+        if 2.0 * r > s.bowl_width.min(s.bowl_length)
+            || food.shape.bounding_radius(r) > s.bowl_length
+        {
             return Err(bad(
                 &format!("food_presets.{}.radius", self.food),
                 format!("grains of radius {r} m are wider than the spoon's bowl"),
@@ -659,9 +869,91 @@ fn ordered(a: [f64; 2]) -> bool {
     a[0].is_finite() && a[1].is_finite() && a[0] < a[1]
 }
 
-/// Mass of one grain of this food (g).
+/// Mass of one grain of this food (g): its balls' volume x the density.
 pub fn grain_mass_g(f: &FoodConfig) -> f64 {
-    4.0 / 3.0 * std::f64::consts::PI * f.radius.powi(3) * f.density * 1000.0
+    let ball = 4.0 / 3.0 * std::f64::consts::PI * f.radius.powi(3) * f.density * 1000.0;
+    match f.shape.balls() {
+        1 => ball,
+        n => n as f64 * ball,
+    }
+}
+
+/// Volume of one grain of this food (m^3): its balls' (they do not overlap).
+pub fn grain_volume_m3(f: &FoodConfig) -> f64 {
+    f.shape.balls() as f64 * 4.0 / 3.0 * std::f64::consts::PI * f.radius.powi(3)
+}
+
+/// The merged table of a scene that `extends` a base (see
+/// [`SceneConfig::from_toml_str`]).
+fn extend(
+    mut overlay: toml::Table,
+    base: &toml::Value,
+    file: &Path,
+) -> Result<toml::Table, SceneError> {
+    let bad = |message: String| SceneError::Invalid {
+        file: file.to_path_buf(),
+        field: "extends".into(),
+        message,
+    };
+    let Some(name) = base.as_str() else {
+        return Err(bad(format!(
+            "must be the path of a scene file (a string), found {base}"
+        )));
+    };
+    let path = file.parent().unwrap_or(Path::new("")).join(name);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        bad(format!(
+            "cannot read the base scene {}: {e}",
+            path.display()
+        ))
+    })?;
+    let mut merged: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| SceneError::Parse {
+            file: path.clone(),
+            message: e.to_string(),
+        })?;
+    if merged.contains_key("extends") {
+        return Err(bad(format!(
+            "the base scene {} extends another scene itself; one level only",
+            path.display()
+        )));
+    }
+    overlay.remove("extends");
+    // the base's own relative paths, seen from this file's folder
+    let base_dir = Path::new(name).parent().unwrap_or(Path::new(""));
+    for key in ["urdf", "demo"] {
+        if let Some(toml::Value::String(v)) = merged.get_mut(key) {
+            *v = base_dir.join(&*v).to_string_lossy().into_owned();
+        }
+    }
+    if let (Some(toml::Value::Table(over)), Some(toml::Value::Table(under))) =
+        (overlay.get("particles"), merged.get_mut("particles"))
+    {
+        if over.contains_key("count") || over.contains_key("fill_mass_g") {
+            under.remove("count");
+            under.remove("fill_mass_g");
+        }
+    }
+    lay_over(&mut merged, overlay);
+    Ok(merged)
+}
+
+/// Lays `over` on `under`: tables merge key by key, other values replace.
+fn lay_over(under: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (under.get_mut(&k), v) {
+            (Some(toml::Value::Table(u)), toml::Value::Table(o)) => lay_over(u, o),
+            (_, v) => {
+                under.insert(k, v);
+            }
+        }
+    }
+}
+
+/// The nearest whole number of grains of `grain_g` in `mass_g` (at least 1).
+fn grains_of_mass(mass_g: f64, grain_g: f64) -> usize {
+    ((mass_g / grain_g).round() as usize).max(1)
 }
 
 /// Area of a regular polygon with this apothem (centre-to-flat distance) (m²).

@@ -11,7 +11,7 @@ use std::hash::BuildHasherDefault;
 
 use rapier3d::prelude::*;
 
-use super::config::{FoodConfig, FreezeConfig, PhysicsConfig};
+use super::config::{FoodConfig, FreezeConfig, GrainShape, PhysicsConfig};
 
 /// Collider user-data tags: the high 64 bits say what a collider is, the
 /// low 64 bits its index.
@@ -30,6 +30,65 @@ type Grid = HashMap<
     BuildHasherDefault<std::collections::hash_map::DefaultHasher>,
 >;
 
+/// How a grain of a food is built: a body and one ball collider (a
+/// sphere), or 2-3 ball colliders in a row along the body's X axis (a
+/// clump). Clumps get a random orientation, spheres draw nothing.
+#[derive(Clone)]
+pub(crate) struct GrainMaker {
+    /// The ball collider (material set, no position).
+    pub ball: ColliderBuilder,
+    /// The grain's shape.
+    pub shape: GrainShape,
+    /// Ball radius (m).
+    pub radius: f64,
+    /// Balls' centres along the body's X axis (m).
+    offsets: Vec<f32>,
+}
+
+impl GrainMaker {
+    /// The maker for `food`, its balls with `friction` (the scene's: the
+    /// food's own friction).
+    pub fn new(food: &FoodConfig) -> Self {
+        let r = food.radius;
+        GrainMaker {
+            ball: ColliderBuilder::ball(r as f32)
+                .density(food.density as f32)
+                .friction(food.friction as f32)
+                .restitution(food.restitution as f32),
+            shape: food.shape,
+            radius: r,
+            offsets: food
+                .shape
+                .offsets(r)
+                .into_iter()
+                .map(|o| o as f32)
+                .collect(),
+        }
+    }
+
+    /// Radius of the sphere around a grain's centre that holds it (m).
+    pub fn reach(&self) -> f64 {
+        self.shape.bounding_radius(self.radius)
+    }
+
+    /// A uniformly random orientation for a clump (Shoemake's method), drawn
+    /// from `rng`; `None` (and no draw) for a sphere.
+    pub fn orientation(&self, rng: &mut impl rand::Rng) -> Option<Rotation> {
+        if self.shape == GrainShape::Sphere {
+            return None;
+        }
+        let (u1, u2, u3): (f32, f32, f32) = (
+            rng.random_range(0.0..1.0),
+            rng.random_range(0.0..std::f32::consts::TAU),
+            rng.random_range(0.0..std::f32::consts::TAU),
+        );
+        let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+        Some(
+            Rotation::from_xyzw(a * u2.sin(), a * u2.cos(), b * u3.sin(), b * u3.cos()).normalize(),
+        )
+    }
+}
+
 /// The grains of a world, with the freeze state of each.
 #[derive(Clone)]
 pub(crate) struct Grains {
@@ -44,6 +103,9 @@ pub(crate) struct Grains {
     cell: f32,
     radius: f32,
     body_template: RigidBodyBuilder,
+    /// Clumps: the centre is the body's (their first collider is off it for
+    /// a clump of two); never frozen (the scene refuses it).
+    clumps: bool,
 }
 
 impl Grains {
@@ -73,26 +135,48 @@ impl Grains {
             cell: 2.0 * r * 1.25,
             radius: r,
             body_template: Self::body_builder(food),
+            clumps: food.shape != GrainShape::Sphere,
         }
     }
 
-    /// Inserts a grain as a dynamic body at `p`.
+    /// Inserts a grain as a dynamic body at `p`, with its balls from `maker`
+    /// (`rot`: a clump's orientation, from [`GrainMaker::orientation`]).
     pub fn insert(
         &mut self,
         w: &mut PhysicsWorld,
         p: Vector,
-        collider: ColliderBuilder,
+        rot: Option<Rotation>,
+        maker: &GrainMaker,
         act: &RigidBodyActivation,
     ) {
         let i = self.colliders.len();
-        let mut b = self.body_template.clone().translation(p).build();
+        let tag = TAG_PARTICLE | i as u128;
+        let mut b = match rot {
+            None => self.body_template.clone().translation(p).build(),
+            Some(q) => self
+                .body_template
+                .clone()
+                .pose(Pose::from_parts(p, q))
+                .build(),
+        };
         *b.activation_mut() = *act;
         let bh = w.bodies.insert(b);
-        let ch = w.colliders.insert_with_parent(
-            collider.user_data(TAG_PARTICLE | i as u128),
-            bh,
-            &mut w.bodies,
-        );
+        let ch = if maker.offsets.len() == 1 {
+            w.colliders
+                .insert_with_parent(maker.ball.clone().user_data(tag), bh, &mut w.bodies)
+        } else {
+            let mut first = None;
+            for &o in &maker.offsets {
+                let c = maker
+                    .ball
+                    .clone()
+                    .translation(Vector::new(o, 0.0, 0.0))
+                    .user_data(tag);
+                let h = w.colliders.insert_with_parent(c, bh, &mut w.bodies);
+                first.get_or_insert(h);
+            }
+            first.expect("a clump has balls")
+        };
         self.colliders.push(ch);
         self.bodies.push(Some(bh));
         self.lost.push(false);
@@ -105,7 +189,10 @@ impl Grains {
 
     /// Grain centre (m).
     pub fn position(&self, w: &PhysicsWorld, i: usize) -> Vector {
-        w.colliders[self.colliders[i]].translation()
+        match (self.clumps, self.bodies[i]) {
+            (true, Some(h)) => w.bodies[h].translation(),
+            _ => w.colliders[self.colliders[i]].translation(),
+        }
     }
 
     /// Grain speed (m/s); 0 for a frozen one.

@@ -89,6 +89,10 @@ pub enum LossKind {
     ThroughFloor,
     /// It left the world's bounds sideways or upward (a blow-up).
     FlewOff,
+    /// It left the world's bounds sideways at floor level: it rolled across
+    /// the floor to its edge (a round, slippery grain spilled), not a
+    /// blow-up; the same as falling off the floor's edge.
+    RolledOff,
     /// Its position is not finite.
     NonFinite,
 }
@@ -140,6 +144,9 @@ impl Classifier {
             || p.y > self.bounds_y[1]
             || p.z > self.max_z
         {
+            if p.z <= 3.0 * self.radius + 1e-3 {
+                return Some(LossKind::RolledOff);
+            }
             return Some(LossKind::FlewOff);
         }
         let depth = 0.5 * self.radius;
@@ -187,5 +194,33 @@ impl Classifier {
     /// Whether the horizontal position `p` is over the source container's rim.
     pub fn over_source(&self, p: &Point3<f64>) -> bool {
         self.geom.source.is_over(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rice::SceneConfig;
+
+    /// A candy that rolls across the floor to its edge is spilled (lost),
+    /// not a blow-up; one leaving the bounds above the floor is.
+    #[test]
+    fn a_grain_rolling_off_the_floor_is_lost_not_a_blow_up() {
+        let p =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml");
+        let cfg = SceneConfig::from_file(&p).unwrap();
+        let geom = SceneGeometry::build(&cfg);
+        let r = 0.005;
+        let c = Classifier::new(&geom, r, &cfg.bounds);
+        let edge = cfg.bounds.y[0] - 0.001;
+        assert_eq!(
+            c.loss(&Point3::new(1.43, edge, r)),
+            Some(LossKind::RolledOff)
+        );
+        assert_eq!(
+            c.loss(&Point3::new(1.43, edge, 0.3)),
+            Some(LossKind::FlewOff)
+        );
+        assert_eq!(c.loss(&Point3::new(1.43, 0.0, r)), None);
     }
 }

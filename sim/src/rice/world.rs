@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::config::{grain_mass_g, Pour, SceneConfig, SceneError};
 use super::geometry::{Piece, SceneGeometry, StaticPart};
-use super::particles::{Grains, TAG_STATIC};
+use super::particles::{GrainMaker, Grains, TAG_STATIC};
 use super::regions::Classifier;
 use crate::convert;
 
@@ -242,6 +242,20 @@ impl RiceScene {
         ip.num_solver_iterations = cfg.physics.solver_iterations;
         ip.num_internal_stabilization_iterations = cfg.physics.stabilization_iterations;
         ip.normalized_prediction_distance = cfg.physics.prediction_distance as f32;
+        let p = &cfg.physics;
+        if p.contact_natural_frequency.is_some() || p.contact_damping_ratio.is_some() {
+            let (dyn0, st0) = (ip.contact_softness, ip.static_contact_softness);
+            let f = p.contact_natural_frequency.map(|f| f as f32);
+            let z = p.contact_damping_ratio.map(|z| z as f32);
+            ip.contact_softness = SpringCoefficients::new(
+                f.unwrap_or(dyn0.natural_frequency),
+                z.unwrap_or(dyn0.damping_ratio),
+            );
+            ip.static_contact_softness = SpringCoefficients::new(
+                f.map_or(st0.natural_frequency, |f| 2.0 * f),
+                z.unwrap_or(st0.damping_ratio),
+            );
+        }
         w
     }
 
@@ -276,17 +290,16 @@ impl RiceScene {
         let mut grains = Grains::new(r, food);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let src = &geom.source;
-        let spacing = 2.0 * r * 1.08;
-        let lim = src.apothem - r - 0.001;
+        let maker = GrainMaker::new(food);
+        // the grain's reach: its radius for a sphere, half its length for a clump
+        let big = maker.reach();
+        let spacing = 2.0 * big * 1.08;
+        let lim = src.apothem - big - 0.001;
         let n_side = (lim / spacing).floor() as i64;
         let mut placed = 0usize;
         let mut layer = 0usize;
-        let collider = ColliderBuilder::ball(r as f32)
-            .density(food.density as f32)
-            .friction(friction)
-            .restitution(food.restitution as f32);
         while cfg.particles.pour == Pour::Grid && placed < cfg.particles.count {
-            let z = src.floor_top_z + r + 0.001 + layer as f64 * spacing;
+            let z = src.floor_top_z + big + 0.001 + layer as f64 * spacing;
             let off = if layer % 2 == 1 { spacing / 2.0 } else { 0.0 };
             for ix in -n_side - 1..=n_side {
                 for iy in -n_side - 1..=n_side {
@@ -298,10 +311,11 @@ impl RiceScene {
                     let dy = iy as f64 * spacing + off + rng.random_range(-j..=j);
                     let p = Point3::new(src.center[0] + dx, src.center[1] + dy, z);
                     // a radius and a millimetre off the walls
-                    if src.clearance(&p) < r + 0.001 {
+                    if src.clearance(&p) < big + 0.001 {
                         continue;
                     }
-                    grains.insert(&mut w, convert::na_point(&p), collider.clone(), &act);
+                    let rot = maker.orientation(&mut rng);
+                    grains.insert(&mut w, convert::na_point(&p), rot, &maker, &act);
                     placed += 1;
                 }
             }
@@ -316,14 +330,14 @@ impl RiceScene {
         let mut raining = 0;
         let mut settled = false;
         let law = super::rolling::RollingLaw::of(food);
-        let rain = Rain::new(src, r);
+        let rain = Rain::new(src, big);
         while steps < cap + raining {
             if cfg.particles.pour == Pour::Rain
                 && placed < cfg.particles.count
                 && raining < 10 * cap
             {
                 let left = cfg.particles.count - placed;
-                placed += rain.drop(&mut w, &mut grains, &mut rng, src, &collider, &act, left);
+                placed += rain.drop(&mut w, &mut grains, &mut rng, src, &maker, &act, left);
                 raining += 1;
             }
             super::rolling::step(&mut w, law.as_ref());
@@ -344,7 +358,13 @@ impl RiceScene {
         let k = (tops.len() / 10).max(1);
         let surface_z = tops[tops.len() - k..].iter().sum::<f64>() / k as f64;
         let centres: Vec<Vector> = (0..grains.len()).map(|i| grains.position(&w, i)).collect();
-        let fill_fraction = core_fill(&centres, r, src, surface_z);
+        let fill_fraction = core_fill(
+            &centres,
+            r,
+            src,
+            surface_z,
+            super::config::grain_volume_m3(food),
+        );
         if cfg.freeze.enabled {
             grains.freeze_all(&mut w);
             // one zero-length step so the broad phase sees the static colliders
@@ -382,6 +402,16 @@ impl SettledScene {
 
     /// Grain centres (m).
     pub fn grain_positions(&self) -> Vec<[f64; 3]> {
+        if self.scene.config().food().shape != super::config::GrainShape::Sphere {
+            // a clump's centre is its body's (never frozen)
+            return (self.grains.bodies.iter())
+                .map(|b| {
+                    b.map_or([f64::NAN; 3], |h| {
+                        convert::to_arr(self.state.bodies[h].translation())
+                    })
+                })
+                .collect();
+        }
         self.grains
             .colliders
             .iter()
@@ -436,7 +466,7 @@ impl Rain {
         grains: &mut Grains,
         rng: &mut ChaCha8Rng,
         src: &super::geometry::Bowl,
-        collider: &ColliderBuilder,
+        maker: &GrainMaker,
         act: &RigidBodyActivation,
         left: usize,
     ) -> usize {
@@ -473,7 +503,8 @@ impl Rain {
             if falling.iter().any(|q| (*q - v).length_squared() < reach2) {
                 continue;
             }
-            grains.insert(w, v, collider.clone(), act);
+            let rot = maker.orientation(rng);
+            grains.insert(w, v, rot, maker, act);
             let i = grains.len() - 1;
             if let Some(h) = grains.bodies[i] {
                 w.bodies[h].set_linvel(Vector::new(0.0, 0.0, -0.2), true);
@@ -491,6 +522,7 @@ fn core_fill(
     r: f64,
     src: &super::geometry::Bowl,
     surface_z: f64,
+    grain_v: f64,
 ) -> Option<f64> {
     let rho = 0.7 * src.apothem;
     let (z_lo, z_hi) = (src.floor_top_z + 2.0 * r, surface_z - 3.0 * r);
@@ -504,7 +536,6 @@ fn core_fill(
             dx * dx + dy * dy <= rho * rho && (p.z as f64) >= z_lo && (p.z as f64) <= z_hi
         })
         .count();
-    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     let region_v = std::f64::consts::PI * rho * rho * (z_hi - z_lo);
     Some(inside as f64 * grain_v / region_v)
 }
@@ -540,5 +571,46 @@ pub(crate) fn piece_collider(p: &Piece, frame: &Isometry3<f64>) -> ColliderBuild
         Piece::Hull { pose, hull } => {
             ColliderBuilder::new(hull.shape()).position(convert::pose(&(frame * pose)))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `physics.contact_natural_frequency` / `contact_damping_ratio` reach
+    /// rapier's contact softness (fixed-body contacts twice as stiff, as
+    /// rapier's defaults); absent, rapier's defaults stay.
+    #[test]
+    fn contact_softness_fields_reach_rapier() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml");
+        let mut cfg = SceneConfig::from_file(&p).unwrap();
+        let plain = RiceScene::spoon_only(cfg.clone(), &p).unwrap().new_world();
+        let ip = IntegrationParameters::default();
+        assert_eq!(
+            plain.integration_parameters.contact_softness,
+            ip.contact_softness
+        );
+        assert_eq!(
+            plain.integration_parameters.static_contact_softness,
+            ip.static_contact_softness
+        );
+        cfg.physics.contact_natural_frequency = Some(120.0);
+        let w = RiceScene::spoon_only(cfg.clone(), &p).unwrap().new_world();
+        let (d, s) = (
+            w.integration_parameters.contact_softness,
+            w.integration_parameters.static_contact_softness,
+        );
+        assert_eq!((d.natural_frequency, d.damping_ratio), (120.0, 10.0));
+        assert_eq!((s.natural_frequency, s.damping_ratio), (240.0, 10.0));
+        cfg.physics.contact_natural_frequency = None;
+        cfg.physics.contact_damping_ratio = Some(1.0);
+        let w = RiceScene::spoon_only(cfg, &p).unwrap().new_world();
+        let (d, s) = (
+            w.integration_parameters.contact_softness,
+            w.integration_parameters.static_contact_softness,
+        );
+        assert_eq!((d.natural_frequency, d.damping_ratio), (30.0, 1.0));
+        assert_eq!((s.natural_frequency, s.damping_ratio), (60.0, 1.0));
     }
 }

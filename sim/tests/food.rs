@@ -1,0 +1,247 @@
+//! Food presets on the bundled scene (issue 15): the grain count follows
+//! from a fill mass, so that every preset fits; scenes that extend the
+//! bundled one; grains as clumps of balls; stiffer contacts. Each test
+//! checks against numbers computed here, not against the code's output.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use psps_sim::rice::config::GrainShape;
+use psps_sim::rice::{rollout, RiceScene, SceneConfig};
+
+fn scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes")
+}
+
+fn bundled() -> (String, PathBuf) {
+    let p = scenes().join("rice-serving.toml");
+    (std::fs::read_to_string(&p).unwrap(), p)
+}
+
+/// The error message of a scene text that must be refused.
+fn refused(text: &str, file: &Path) -> String {
+    SceneConfig::from_toml_str(text, file)
+        .unwrap_err()
+        .to_string()
+}
+
+/// Mass of a ball of radius `r` (m) and density `rho` (kg/m^3), in g.
+fn ball_g(r: f64, rho: f64) -> f64 {
+    4.0 / 3.0 * PI * r * r * r * rho * 1000.0
+}
+
+#[test]
+fn a_fill_mass_gives_the_bundled_count_and_another_food_keeps_the_mass() {
+    let (text, p) = bundled();
+    let cfg = SceneConfig::from_toml_str(&text, &p).unwrap();
+    assert_eq!(
+        (cfg.particles.count, cfg.particles.fill_mass_g),
+        (1500, None)
+    );
+    let rice_g = ball_g(0.0045, 1150.0);
+    // the bundled 1500 grains as a mass: the same count, exactly
+    let by_mass = text.replacen("count = 1500", "fill_mass_g = 658.4", 1);
+    assert_ne!(by_mass, text);
+    let m = SceneConfig::from_toml_str(&by_mass, &p).unwrap();
+    assert_eq!(m.particles.count, 1500);
+    assert!((1500.0 * rice_g - 658.4).abs() < 0.5 * rice_g);
+    // candy on the bundled scene: 1500 candies do not fit, the same mass does
+    let candy_g = ball_g(0.005, 1300.0);
+    let mut c = cfg.clone();
+    c.set_food("candy");
+    let want = (1500.0 * rice_g / candy_g).round() as usize;
+    assert_eq!((c.food.as_str(), c.particles.count), ("candy", want));
+    c.validate(&p)
+        .expect("the same mass of candy fits the container");
+    let as_file = text.replacen("food = \"rice\"", "food = \"candy\"", 1);
+    let e = refused(&as_file, &p);
+    assert!(
+        e.contains("particles.count") && e.contains("fill_mass_g"),
+        "{e}"
+    );
+    let mut same = cfg.clone();
+    same.set_food("rice");
+    assert_eq!(same.particles.count, 1500, "the same food keeps its count");
+    // both, or neither: exit-2 errors naming the field
+    let both = text.replacen("count = 1500", "count = 1500\nfill_mass_g = 600.0", 1);
+    let e = refused(&both, &p);
+    assert!(
+        e.contains("field `particles.fill_mass_g`") && e.contains("not both"),
+        "{e}"
+    );
+    let neither = text.replacen("count = 1500\n", "", 1);
+    let e = refused(&neither, &p);
+    assert!(e.contains("field `particles.count`"), "{e}");
+    let bad = text.replacen("count = 1500", "fill_mass_g = -3.0", 1);
+    let e = refused(&bad, &p);
+    assert!(e.contains("field `particles.fill_mass_g`"), "{e}");
+}
+
+#[test]
+fn an_extending_scene_lays_its_keys_over_the_bundled_one() {
+    let (text, p) = bundled();
+    let base = SceneConfig::from_toml_str(&text, &p).unwrap();
+    let clump = SceneConfig::from_file(&scenes().join("rice-clump.toml")).unwrap();
+    assert_eq!(clump.food, "rice-clump");
+    let f = clump.food();
+    assert_eq!((f.shape, f.angular_damping), (GrainShape::Clump3, 0.0));
+    // three balls of 3.12 mm hold the volume of one 4.5 mm sphere: 1500 of them in 658.4 g
+    let clump_g = 3.0 * ball_g(0.00312, 1150.0);
+    assert_eq!(clump.particles.count, (658.4 / clump_g).round() as usize);
+    assert_eq!(clump.particles.count, 1500);
+    assert!(clump.food_presets.contains_key("candy") && clump.food_presets.contains_key("rice"));
+    assert_eq!(
+        clump.urdf, base.urdf,
+        "the base's paths, from the same folder"
+    );
+    for (file, check) in [
+        ("convergence/rate-240.toml", "rate"),
+        ("convergence/radius-3.5.toml", "radius"),
+        ("convergence/friction-0.72.toml", "friction"),
+    ] {
+        let c = SceneConfig::from_file(&scenes().join(file)).unwrap();
+        // the base's paths seen from the subfolder
+        assert_eq!(c.urdf, Path::new("..").join(&base.urdf), "{file}");
+        match check {
+            "rate" => assert_eq!(c.physics.rate_hz, 240.0),
+            "radius" => {
+                assert_eq!(c.food().radius, 0.0035);
+                assert_eq!(
+                    c.particles.count,
+                    (658.4 / ball_g(0.0035, 1150.0)).round() as usize
+                );
+                assert_eq!(c.particles.count, 3188, "the issue's 3188 grains");
+            }
+            _ => assert_eq!(c.food().friction, 0.72),
+        }
+        // everything else as in the base
+        assert_eq!(c.table.top_z, base.table.top_z);
+        assert_eq!(c.food().density, base.food().density);
+        assert_eq!(c.spoon.bowl_length, base.spoon.bowl_length);
+        let scene = RiceScene::from_file(&scenes().join(file)).expect("URDF and demo resolve");
+        assert!(scene.demo().is_some());
+    }
+    // a missing base names `extends`
+    let dir = std::env::temp_dir().join(format!("psps-food-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("x.toml");
+    std::fs::write(&f, "kind = \"rice-serving\"\nextends = \"nope.toml\"\n").unwrap();
+    let e = SceneConfig::from_file(&f).unwrap_err().to_string();
+    assert!(
+        e.contains("field `extends`") && e.contains("nope.toml"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn clumps_and_stiff_contacts_are_refused_where_they_cannot_work() {
+    let clump = std::fs::read_to_string(scenes().join("rice-clump.toml")).unwrap();
+    let at = scenes().join("rice-clump.toml");
+    let with = |from: &str, to: &str| {
+        let t = clump.replacen(from, to, 1);
+        assert_ne!(t, clump, "{from}");
+        SceneConfig::from_toml_str(&t, &at).unwrap_err().to_string()
+    };
+    let e = with(
+        "angular_damping = 0.0\n",
+        "angular_damping = 0.0\nrolling_friction = 0.3\n",
+    );
+    assert!(
+        e.contains("food_presets.rice-clump.rolling_friction"),
+        "{e}"
+    );
+    let e = with("[particles]", "[freeze]\nenabled = true\n\n[particles]");
+    assert!(e.contains("field `freeze.enabled`"), "{e}");
+    let e = with("shape = \"clump3\"", "shape = \"clump7\"");
+    assert!(e.contains("clump7") && e.contains("shape"), "{e}");
+    let e = with(
+        "[particles]",
+        "[physics]\ncontact_natural_frequency = 1000.0\n\n[particles]",
+    );
+    assert!(
+        e.contains("field `physics.contact_natural_frequency`") && e.contains("240"),
+        "{e}"
+    );
+    let e = with(
+        "[particles]",
+        "[physics]\ncontact_damping_ratio = -1.0\n\n[particles]",
+    );
+    assert!(e.contains("field `physics.contact_damping_ratio`"), "{e}");
+}
+
+/// A pile of 300 clumps poured into the container: it comes to rest inside,
+/// each grain weighs its three balls, its centres are the clumps' (no two
+/// closer than a ball's diameter less the contacts' overlap), same bits.
+#[test]
+fn a_clump_pile_settles_in_the_container_same_bits() {
+    let at = scenes().join("rice-clump.toml");
+    let mut cfg = SceneConfig::from_file(&at).unwrap();
+    cfg.particles.fill_mass_g = None;
+    cfg.particles.count = 300;
+    let scene = RiceScene::spoon_only(cfg, &at).unwrap();
+    assert!((scene.grain_mass_g() - 3.0 * ball_g(0.00312, 1150.0)).abs() < 1e-12);
+    let a = scene.settle(2);
+    eprintln!("{:?}", a.report);
+    assert!(a.report.settled, "{:?}", a.report);
+    assert_eq!(a.report.particles, 300);
+    let src = &scene.geometry().source;
+    let pos = a.grain_positions();
+    for p in &pos {
+        assert!(p[2] > src.floor_top_z && p[2] < src.rim_z + 0.01, "{p:?}");
+        let d = (p[0] - src.center[0]).hypot(p[1] - src.center[1]);
+        assert!(d < src.apothem / (PI / src.sides as f64).cos(), "{p:?}");
+    }
+    let b = scene.settle(2);
+    let bits = |v: &[[f64; 3]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        bits(&pos),
+        bits(&b.grain_positions()),
+        "same seed, same bits"
+    );
+    assert_ne!(bits(&pos), bits(&scene.settle(3).grain_positions()));
+}
+
+/// Every preset of the bundled scene other than its own rice (the other
+/// tests' subject), the count from the scene's mass: the pile settles
+/// inside the container and the demonstration's rollout is valid and
+/// serves something.
+#[test]
+fn every_preset_pours_and_serves_the_demo_on_the_bundled_scene() {
+    let (_, p) = bundled();
+    let presets: Vec<String> = SceneConfig::from_file(&p)
+        .unwrap()
+        .food_presets
+        .into_keys()
+        .collect();
+    assert!(presets.len() >= 2, "{presets:?}");
+    for food in presets.iter().filter(|f| *f != "rice") {
+        let file = &p;
+        let food = food.as_str();
+        let mut cfg = SceneConfig::from_file(file).unwrap();
+        cfg.set_food(food);
+        let scene = RiceScene::from_config(cfg, file).unwrap();
+        let total = scene.total_mass_g();
+        assert!(
+            (total - 658.4).abs() <= scene.grain_mass_g(),
+            "{food}: {total} g"
+        );
+        let t0 = std::time::Instant::now();
+        let settled = scene.settle(0);
+        assert!(settled.report.settled, "{food}: {:?}", settled.report);
+        assert!(
+            settled.report.top_z < scene.geometry().source.rim_z + 0.01,
+            "{food}"
+        );
+        let rec = rollout(&settled, scene.demo().unwrap(), &Default::default()).unwrap();
+        let s = rec.summary();
+        eprintln!(
+            "{food}: {} grains, demo {s:?}; {:.1} s",
+            scene.config().particles.count,
+            t0.elapsed().as_secs_f64()
+        );
+        assert!(s.valid, "{food}: {:?}", s.invalid_reason);
+        assert!((s.total_mass_g - total).abs() < 1e-6 * total);
+        assert!(s.target_mass_g > 0.0, "{food}: the demo served nothing");
+    }
+}
