@@ -78,7 +78,11 @@ struct Report<'a> {
     solver_iterations: usize,
     radius_m: f64,
     shape: GrainShape,
+    /// Absent: rapier's default contacts (30 Hz, 60 Hz against fixed bodies).
+    #[serde(skip_serializing_if = "Option::is_none")]
     contact_natural_frequency_hz: Option<f64>,
+    /// Absent: rapier's default damping ratio 10.
+    #[serde(skip_serializing_if = "Option::is_none")]
     contact_damping_ratio: Option<f64>,
     friction: f64,
     angular_damping: f64,

@@ -245,3 +245,36 @@ fn every_preset_pours_and_serves_the_demo_on_the_bundled_scene() {
         assert!(s.target_mass_g > 0.0, "{food}: the demo served nothing");
     }
 }
+
+/// The rice-clump preset (scenes/rice-clump.toml) keeps its calibration: a
+/// 1000-clump funnel pour heaps inside the dry-rice band of 30-40 deg (the
+/// README gives the full 3000-clump pour of `psps calibrate`, which agrees).
+#[test]
+fn the_rice_clump_preset_heaps_inside_the_dry_rice_band() {
+    use psps_sim::rice::calibrate::{angle_of_repose, repose_target, ReposeOptions};
+    let at = scenes().join("rice-clump.toml");
+    let scene = RiceScene::spoon_only(SceneConfig::from_file(&at).unwrap(), &at).unwrap();
+    let food = scene.config().food().clone();
+    assert_eq!(
+        (food.shape, food.angular_damping),
+        (GrainShape::Clump3, 0.0)
+    );
+    let opts = ReposeOptions {
+        grains: 1000,
+        seed: 0,
+        ..ReposeOptions::default()
+    };
+    let a = angle_of_repose(&scene, &food, &opts);
+    eprintln!(
+        "rice-clump, 1000 clumps: {:?} deg (cone {:.1}), {} on the plate, {:.1} s wall",
+        a.angle_deg, a.cone_angle_deg, a.on_plate, a.wall_time_s
+    );
+    let band = repose_target("rice-clump").expect("the dry-rice band");
+    let angle = a.angle_deg.expect("a heap forms");
+    assert!(band.contains(angle), "{angle} deg outside {band:?}");
+    assert!(
+        a.on_plate > 300 && a.on_plate < 1000,
+        "{} on the plate",
+        a.on_plate
+    );
+}
