@@ -640,19 +640,16 @@ fn psps_modules_form_a_dag() {
     assert_dag("psps/src/lib.rs");
 }
 
-/// The root crate's cycles, none new: `scan` <-> `scan::figure` (the figure
-/// reads the scan's types) and `sweep::merge` <-> `sweep::plot` (the plot
-/// reads merge's summaries). Gone: `run` <-> `run_rice` <-> `rrd` (with
+/// The root crate's cycles, none new: `sweep::merge` <-> `sweep::plot` (the
+/// plot reads merge's summaries). Gone: `scan` <-> `scan::figure` (with
+/// `scan::result`), `run` <-> `run_rice` <-> `rrd` (with
 /// `run::args`, `run::summary` and the `Recorder`), the task's own (with
 /// `task::error` and `task::setup`), and scan <-> sweep (with `sweep::batch`,
 /// and `parse_deltas`, `fingerprint_of` in `sweep::grid`). Whoever breaks a
 /// cycle, or takes a module out of one, updates this list.
 #[test]
 fn root_crate_has_only_the_known_cycles() {
-    assert_cycles(
-        "src/lib.rs",
-        &[&["scan", "scan::figure"], &["sweep::merge", "sweep::plot"]],
-    );
+    assert_cycles("src/lib.rs", &[&["sweep::merge", "sweep::plot"]]);
 }
 
 // ---- the checker on inline fixtures ------------------------------------

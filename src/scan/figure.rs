@@ -10,13 +10,15 @@ use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{ScanResult, Setup};
+use super::result::ScanResult;
 use crate::figures::{write_figure, Figure};
 
-/// Writes the figure as PNG and SVG.
+/// Writes the figure as PNG and SVG; `unit` is the scan's delta unit (rad,
+/// px), `grams` whether its values are masses (rice-serving) or verdicts.
 pub fn write(
     r: &ScanResult,
-    setup: &Setup,
+    unit: &'static str,
+    grams: bool,
     attempts: Option<&[(f64, f64, bool)]>,
     png: &Path,
     svg: &Path,
@@ -190,8 +192,8 @@ pub fn write(
     write_figure(
         &F {
             r,
-            unit: setup.unit(),
-            grams: matches!(setup, Setup::Rice { .. }),
+            unit,
+            grams,
             attempts: attempts.unwrap_or(&[]),
         },
         (900, 560),

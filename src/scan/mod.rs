@@ -16,6 +16,7 @@
 //! behind one seam: [`Setup`].
 
 mod figure;
+pub mod result;
 pub mod stats;
 
 use std::cell::RefCell;
@@ -26,12 +27,13 @@ use anyhow::Result;
 use clap::Args;
 use psps::{CandidateFactory, Query, Teacher, Trajectory};
 use psps_oracles::scale::ScaleOracle;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::exit::{bad_input, internal};
 use crate::scene::{self, Scene};
 use crate::sweep::grid::fnv1a;
 use crate::sweep::{store, Batch, Job, Row};
+pub use result::{ScanJob, ScanOutcome, ScanResult};
 pub use stats::{BootstrapConfig, Crossing, ScanStats, ScanTable};
 
 /// The default delta grid on rice-serving (rad).
@@ -76,74 +78,6 @@ pub struct ScanArgs {
 }
 
 pub use crate::sweep::grid::parse_deltas;
-
-/// One rollout of a scan: a candidate (at `delta`) on one seed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScanJob {
-    /// The scene as given.
-    pub scene: String,
-    /// The setup's key ([`Setup::key`]): the scene file, its demo, the
-    /// threshold and the candidate factory. A folder of another setup is refused.
-    pub setup: String,
-    /// The candidate's delta (rad or px).
-    pub delta: f64,
-    /// Pile perturbation (rice-serving) or demonstration (feeding-2d) seed.
-    pub seed: u64,
-}
-
-impl Job for ScanJob {
-    fn id(&self) -> String {
-        format!("{:016x}", fnv1a(self.canonical().as_bytes()))
-    }
-    fn canonical(&self) -> String {
-        format!(
-            "scan;scene={};setup={};delta={};seed={}",
-            self.scene, self.setup, self.delta, self.seed
-        )
-    }
-}
-
-/// What one rollout of a scan found.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScanOutcome {
-    /// Grams in the target bowl (rice-serving).
-    pub target_g: Option<f64>,
-    /// Grams the demonstration delivered on the same pile (rice-serving).
-    pub demo_g: Option<f64>,
-    /// Whether the rollout is a result (no blow-up, no grain flying off, no
-    /// joint past its limit); always true on feeding-2d.
-    pub valid: bool,
-    /// The noise-free oracle's verdict.
-    pub success: bool,
-    /// Smallest clearance to a wall or the table (px, feeding-2d).
-    pub clearance_px: Option<f64>,
-    /// The value the statistics use: the grams if valid, else 0
-    /// (rice-serving); the verdict as 1/0 (feeding-2d).
-    pub value: f64,
-    /// What the threshold is a fraction of on this seed: the demo's grams
-    /// (rice-serving), the demo's verdict as 1/0 (feeding-2d).
-    pub reference: f64,
-    /// The oracle's reason.
-    pub reason: String,
-    /// Set when the rollout could not run.
-    pub error: Option<String>,
-}
-
-impl ScanOutcome {
-    fn failed(error: String) -> Self {
-        Self {
-            target_g: None,
-            demo_g: None,
-            valid: false,
-            success: false,
-            clearance_px: None,
-            value: f64::NAN,
-            reference: f64::NAN,
-            reason: String::new(),
-            error: Some(error),
-        }
-    }
-}
 
 /// The setup a scan measures: the scene, its demonstration source, its
 /// oracle and the candidate factory. The one seam between the scan and the
@@ -353,15 +287,6 @@ impl Setup {
             }),
         }
     }
-}
-
-/// A finished scan: its rows (sorted by delta, then seed) and statistics.
-#[derive(Debug, Clone)]
-pub struct ScanResult {
-    /// One row per (delta, seed).
-    pub rows: Vec<Row<ScanJob, ScanOutcome>>,
-    /// The statistics.
-    pub stats: ScanStats,
 }
 
 /// Runs (or resumes) the scan of `setup` at `deltas` on seeds `0..seeds`
@@ -597,7 +522,8 @@ pub fn write_outputs(
     )?;
     figure::write(
         r,
-        setup,
+        setup.unit(),
+        matches!(setup, Setup::Rice { .. }),
         attempts,
         &out.join("fig5.png"),
         &out.join("fig5.svg"),
