@@ -247,8 +247,10 @@ fn every_preset_pours_and_serves_the_demo_on_the_bundled_scene() {
 }
 
 /// The rice-clump preset (scenes/rice-clump.toml) keeps its calibration: a
-/// 1000-clump funnel pour heaps inside the dry-rice band of 30-40 deg (the
-/// README gives the full 3000-clump pour of `psps calibrate`, which agrees).
+/// 1000-clump funnel pour heaps inside the dry-rice band of 30-40 deg
+/// (measured 35.4). The full 3000-clump pour of `psps calibrate` agrees on
+/// its outer flank (34.1 deg, `scripts/outer_flank.py`) and cone (32.3), not
+/// on calibrate's own fit (22.6: it takes in a dip at the funnel's axis).
 #[test]
 fn the_rice_clump_preset_heaps_inside_the_dry_rice_band() {
     use psps_sim::rice::calibrate::{angle_of_repose, repose_target, ReposeOptions};
