@@ -156,16 +156,16 @@ fn clumps_and_stiff_contacts_are_refused_where_they_cannot_work() {
     let e = with("shape = \"clump3\"", "shape = \"clump7\"");
     assert!(e.contains("clump7") && e.contains("shape"), "{e}");
     let e = with(
-        "[particles]",
-        "[physics]\ncontact_natural_frequency = 1000.0\n\n[particles]",
+        "contact_natural_frequency = 120.0",
+        "contact_natural_frequency = 1000.0",
     );
     assert!(
         e.contains("field `physics.contact_natural_frequency`") && e.contains("240"),
         "{e}"
     );
     let e = with(
-        "[particles]",
-        "[physics]\ncontact_damping_ratio = -1.0\n\n[particles]",
+        "contact_natural_frequency = 120.0",
+        "contact_natural_frequency = 120.0\ncontact_damping_ratio = -1.0",
     );
     assert!(e.contains("field `physics.contact_damping_ratio`"), "{e}");
 }
@@ -246,11 +246,10 @@ fn every_preset_pours_and_serves_the_demo_on_the_bundled_scene() {
     }
 }
 
-/// The rice-clump preset (scenes/rice-clump.toml) keeps its calibration: a
-/// 1000-clump funnel pour heaps inside the dry-rice band of 30-40 deg
-/// (measured 35.4). The full 3000-clump pour of `psps calibrate` agrees on
-/// its outer flank (34.1 deg, `scripts/outer_flank.py`) and cone (32.3), not
-/// on calibrate's own fit (22.6: it takes in a dip at the funnel's axis).
+/// The rice-clump scene (scenes/rice-clump.toml: clumps of three, 120 Hz
+/// contacts) keeps its calibration: a 1000-clump funnel pour heaps inside
+/// the dry-rice band of 30-40 deg (measured 36.9); the full 3000-clump pour
+/// of `psps calibrate` measured 36.1.
 #[test]
 fn the_rice_clump_preset_heaps_inside_the_dry_rice_band() {
     use psps_sim::rice::calibrate::{angle_of_repose, repose_target, ReposeOptions};
