@@ -51,11 +51,16 @@ pub fn teacher_choice(s: &str) -> Result<TeacherChoice> {
 /// `--threshold` and `lenient` below it, and a `fitted:FILE` must be a
 /// readable verdict file.
 pub fn check_teacher(s: &str, scene: &Scene, threshold: f64) -> Result<TeacherChoice> {
+    check_teacher_on(s, matches!(scene, Scene::RiceServing { .. }), threshold)
+}
+
+/// [`check_teacher`] for a scene known by its kind (`rice`: rice-serving).
+fn check_teacher_on(s: &str, rice: bool, threshold: f64) -> Result<TeacherChoice> {
     let choice = teacher_choice(s)?;
     let TeacherChoice::Model(m) = &choice else {
         return Ok(choice);
     };
-    if m.needs_mass() && !matches!(scene, Scene::RiceServing { .. }) {
+    if m.needs_mass() && !rice {
         return Err(bad_input(format!(
             "--teacher {s}: this teacher judges by the scale oracle's masses, which only a rice-serving scene has; on feeding-2d use `flip:p=P` (or oracle, human, replay:FILE)"
         )));
@@ -213,4 +218,101 @@ pub fn make_teacher<'a>(
         ),
     };
     Ok(record(inner, &out.join("verdicts.jsonl"))?)
+}
+
+/// The teacher of a task as `psps run --teacher SPEC --trials K --seed S`
+/// makes it, for callers that hold the task themselves (the Python
+/// package): the task's oracle, or a simulated person around it
+/// ([`model_teacher`]), inside its repeated trials ([`psps::with_trials`]).
+/// The same parsing and checks as the CLI's ([`check_teacher`]); a
+/// `fitted:FILE` is fitted once, when made.
+#[derive(Debug, Clone)]
+pub struct TaskTeacher {
+    spec: String,
+    choice: TeacherChoice,
+    fitted: Option<FittedModel>,
+    trials: usize,
+    seed: u64,
+}
+
+impl TaskTeacher {
+    /// The teacher `spec` (`oracle` or a model) of a task (`rice`: the
+    /// rice-serving task; `None`: a feeding-2d one) with `trials`
+    /// judgements per candidate (rice-serving; feeding-2d's oracle is judged
+    /// once, as by `psps run`) and `seed` for the model's draws and the
+    /// trials (default: the task's `--seed` on rice-serving, 0 on
+    /// feeding-2d, as `psps run`). A `fitted:FILE` is fitted here: from the
+    /// file's masses, or its candidates re-judged on the task's pile, the fit
+    /// written into `out` (`fitted_model.json`, `fitted_rejudged.jsonl`).
+    /// Bad input names the flag (`--teacher`, `--trials`).
+    pub fn new(
+        spec: &str,
+        rice: Option<&crate::task::RiceTask>,
+        trials: usize,
+        seed: Option<u64>,
+        out: &Path,
+    ) -> Result<Self> {
+        let threshold = rice.map_or(crate::task::rice::DEFAULT_THRESHOLD, |t| t.threshold());
+        let choice = check_teacher_on(spec, rice.is_some(), threshold)?;
+        if matches!(choice, TeacherChoice::Human | TeacherChoice::Replay(_)) {
+            return Err(bad_input(format!(
+                "--teacher {spec}: here a teacher is `oracle` or a model ({MODEL_FORMS}); a person answering from code is a callable teacher, and `psps run --teacher {spec}` runs this one"
+            )));
+        }
+        if trials == 0 {
+            return Err(bad_input("--trials: expected a whole number >= 1, found 0"));
+        }
+        if trials > 1 && rice.is_none() {
+            return Err(bad_input(format!(
+                "--trials {trials}: feeding-2d's geometric oracle gives the same verdict every time; psps run judges each feeding-2d candidate once (use trials=1)"
+            )));
+        }
+        let fitted = match (&choice, rice) {
+            (TeacherChoice::Model(ModelSpec::Fitted(f)), Some(t)) => Some(fit_verdict_file(
+                f,
+                || rice_rejudger(t, Some(t.pile()?.settled)),
+                t.name(),
+                out,
+            )?),
+            _ => None,
+        };
+        Ok(Self {
+            spec: spec.to_string(),
+            choice,
+            fitted,
+            trials,
+            seed: seed.unwrap_or_else(|| rice.map_or(0, |t| t.seed())),
+        })
+    }
+
+    /// The teacher around `oracle` (the task's oracle, made on the thread
+    /// that judges).
+    pub fn wrap<'a>(&self, oracle: Box<dyn Teacher + 'a>) -> Result<Box<dyn Teacher + 'a>> {
+        let model = model_teacher(&self.choice, oracle, self.seed, |_| {
+            self.fitted
+                .clone()
+                .ok_or_else(|| internal("fitted teacher", anyhow::anyhow!("not fitted")))
+        })?;
+        psps::with_trials(model, self.trials, self.seed).map_err(crate::run::flag_error)
+    }
+
+    /// The `--teacher` text it was made from.
+    pub fn spec(&self) -> &str {
+        &self.spec
+    }
+
+    /// Judgements per candidate.
+    pub fn trials(&self) -> usize {
+        self.trials
+    }
+
+    /// The seed of the model's draws and of the trials.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The fitted curve of a `fitted:FILE` teacher.
+    pub fn fit(&self) -> Option<&psps_oracles::teachers::LogisticFit> {
+        self.fitted.as_ref().map(|f| &f.fit)
+    }
 }

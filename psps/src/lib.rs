@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod banded;
+pub mod builtin;
 mod config;
 pub mod cost;
 pub mod distance;
@@ -12,6 +13,7 @@ pub mod teacher;
 pub mod trajectory;
 pub mod trials;
 
+pub use builtin::BuiltinSchedule;
 pub use cost::{cost_by_name, Cost, FdRoughness, Jerk, PathLength, SplineRoughness};
 pub use distance::{budget, distance, rms_deviation, weights, DistanceConfig};
 pub use feedback::Feedback;

@@ -7,7 +7,10 @@ converts types. Units: times in s, joint values in rad (rice-serving) or px (fee
 - ``smooth(demo, delta)``: the inner step, bit for bit ``psps smooth``.
 - ``RiceServing(...)``, ``FeedingTwoD(...)``: the tasks (scene, demo, oracle); ``.rollout``,
   ``.judge``, ``.precheck`` with the GIL released.
-- ``search(teacher, demo, ...)``: Algorithm 1 with a Python teacher and, if you like, your own schedule.
+- ``Teacher(task, "flip:p=0.1", trials=1, seed=None)``: the task's oracle or a simulated person
+  (``noisy``, ``flip``, ``strict``, ``lenient``, ``myopic``, ``fitted:FILE``), as ``psps run --teacher``.
+- ``search(teacher, demo, ...)``: Algorithm 1 with a task, a ``Teacher`` or a Python teacher, and a
+  built-in schedule (``"paper"``, ``"pbisect"``, ``"majority"``) or your own.
 - ``run(scene, out=dir, **flags)``: ``psps run`` itself, its records in ``dir``.
 - ``load_run(dir)``, ``load_sweep(dir)``: what ``psps run`` / ``psps sweep`` wrote, read back.
 """
@@ -18,6 +21,7 @@ from ._native import (
     FeedingTwoD,
     Query,
     RiceServing,
+    Teacher,
     Trajectory,
     Verdict,
     __version__,
@@ -32,6 +36,7 @@ __all__ = [
     "FeedingTwoD",
     "Query",
     "RiceServing",
+    "Teacher",
     "Trajectory",
     "Verdict",
     "__version__",

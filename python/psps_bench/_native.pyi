@@ -186,6 +186,29 @@ class FeedingTwoD:
     def candidate(self, delta: float) -> Trajectory: ...
     def judge(self, traj: Trajectory) -> Verdict: ...
 
+class Teacher:
+    """The task's oracle or a simulated person judging through it, as `psps run --teacher SPEC
+    --trials K --seed S` makes it: "oracle", "noisy:sigma=S", "flip:p=P", "strict:f=F",
+    "lenient:f=F", "myopic", "fitted:FILE" (all but flip need RiceServing). `seed` defaults to the
+    task's seed (RiceServing) or 0 (FeedingTwoD). Bad input raises ValueError naming the flag."""
+
+    def __init__(
+        self,
+        task: RiceServing | FeedingTwoD,
+        spec: str = "oracle",
+        trials: int = 1,
+        seed: int | None = None,
+        out: _Path | None = None,
+    ) -> None: ...
+    @property
+    def spec(self) -> str: ...
+    @property
+    def trials(self) -> int: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def fit(self) -> dict[str, Any] | None: ...
+
 def smooth(
     demo: Trajectory,
     delta: float,
@@ -193,9 +216,9 @@ def smooth(
     endpoint_weight: float = 1000.0,
 ) -> Candidate: ...
 def search(
-    teacher: TeacherCallable | RiceServing | FeedingTwoD,
+    teacher: TeacherCallable | RiceServing | FeedingTwoD | Teacher,
     demo: Trajectory | None = None,
-    schedule: Literal["paper", "pbisect"] | ScheduleProtocol | None = None,
+    schedule: Literal["paper", "pbisect", "majority"] | ScheduleProtocol | None = None,
     iterations: int = 6,
     delta0: float | None = None,
     growth: float = 2.0,

@@ -10,6 +10,7 @@ mod run;
 mod search;
 mod smooth;
 mod tasks;
+mod teachers;
 mod traj;
 
 /// The extension module.
@@ -22,6 +23,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<search::Bracket>()?;
     m.add_class::<tasks::RiceServing>()?;
     m.add_class::<tasks::FeedingTwoD>()?;
+    m.add_class::<teachers::PyTeacher>()?;
     m.add_function(wrap_pyfunction!(smooth::smooth, m)?)?;
     m.add_function(wrap_pyfunction!(search::search, m)?)?;
     m.add_function(wrap_pyfunction!(records::read_verdicts, m)?)?;

@@ -262,7 +262,7 @@ impl PySchedule {
         for m in ["next_delta", "observe"] {
             if !obj.hasattr(m)? {
                 return Err(errors::bad_input(format!(
-                    "schedule: expected \"paper\", \"pbisect\" or an object with next_delta(history) and observe(delta, success); {} has no `{m}`",
+                    "schedule: expected \"paper\", \"pbisect\", \"majority\" or an object with next_delta(history) and observe(delta, success); {} has no `{m}`",
                     obj.repr()?
                 )));
             }
@@ -392,10 +392,9 @@ fn outcome_dict<'py>(
         "masses",
         h.iter()
             .map(|r| {
-                r.verdict
-                    .measurements
-                    .get("target_mass_g")
-                    .copied()
+                // the trials' mean under repeated trials, as `psps run`'s masses_g
+                psps_oracles::measurements::Measurement::TargetMassG
+                    .of(&r.verdict.measurements)
                     .unwrap_or(f64::NAN)
             })
             .collect::<Vec<_>>(),
@@ -466,17 +465,15 @@ impl AnySchedule {
     /// The schedule `schedule=` names, or the Python object.
     fn new(schedule: &Bound<'_, PyAny>, cfg: &RunConfig, demo: &Trajectory) -> PyResult<Self> {
         match schedule.extract::<String>() {
-            Ok(s) if s == "paper" => Ok(Self::Builtin(Box::new(
-                cfg.schedule().map_err(errors::to_py)?,
-            ))),
-            Ok(s) if s == "pbisect" => {
-                psps_bench::sweep::exec::pbisect(cfg.delta0, demo, &cfg.search_config())
-                    .map(|s| Self::Builtin(Box::new(s)))
-                    .map_err(errors::bad_input)
-            }
-            Ok(s) => Err(errors::bad_input(format!(
-                "schedule: expected \"paper\", \"pbisect\" or an object with next_delta(history) and observe(delta, success), found `{s}`"
-            ))),
+            Ok(s) => match s.parse::<psps::BuiltinSchedule>() {
+                Ok(k) => k
+                    .build(cfg.delta0, cfg.growth, cfg.split, &cfg.factory(), demo)
+                    .map(Self::Builtin)
+                    .map_err(|e| errors::to_py(flag_error(e))),
+                Err(_) => Err(errors::bad_input(format!(
+                    "schedule: expected \"paper\", \"pbisect\", \"majority\" or an object with next_delta(history) and observe(delta, success), found `{s}`"
+                ))),
+            },
             Err(_) => Ok(Self::Python(PySchedule::new(schedule)?)),
         }
     }
@@ -501,14 +498,18 @@ impl AnySchedule {
 /// within a delta of `demo`, the deltas chosen by `schedule`. Returns a dict that
 /// `pandas.DataFrame` takes as is: one list per iteration (`iteration`, `deltas` (rad or px),
 /// `successes`, `verdicts`, `costs` (spline roughness, unit²/s³), `fd_costs` (unit²/s⁴),
-/// `distances` and `budgets` (unit²), `lambdas`, `masses` (g, NaN where the teacher measured
-/// none), `failure_times` (s), `reasons`, `candidates`, `candidate_ids`) and single values
+/// `distances` and `budgets` (unit²), `lambdas`, `masses` (g, the trials' mean under repeated
+/// trials, NaN where the teacher measured none), `failure_times` (s), `reasons`, `candidates`, `candidate_ids`) and single values
 /// (`bracket`, `learned`, `learned_delta`, `learned_hash`, `demo_cost`, `learned_cost`,
 /// `cost_ratio`, `demo_spline_cost`, `learned_spline_cost`, `stopped`, `schedule`, `teacher`).
 ///
-/// `teacher(candidate, query)` returns a bool, `(bool, failure_times)` or a `Verdict`.
+/// `teacher`: a task (its oracle judges), a `Teacher` (the task's oracle or a simulated person
+/// around it, as `psps run --teacher`), or a callable: `teacher(candidate, query)` returns a
+/// bool, `(bool, failure_times)` or a `Verdict`.
 /// `schedule`: `"paper"` (delta0, then times `growth` until the first failure, then the bracket
-/// split at `split`), `"pbisect"` (probabilistic bisection, for noisy teachers) or an object with
+/// split at `split`), `"pbisect"` (probabilistic bisection, for noisy teachers), `"majority"`
+/// (the paper's, each delta asked until 2 of 3 answers agree; the decided answers move the
+/// bracket and the search learns the last decided success) or an object with
 /// `next_delta(history)` and `observe(delta, success)`. `feedback`: `"none"` or `"temporal"`
 /// (raise the distance weights within `feedback_window` s of each failure time by
 /// `feedback_gain`). Bad input raises ValueError with the CLI's message; an exception in a
@@ -567,7 +568,7 @@ pub fn search<'py>(
     cfg.schedule().map_err(errors::to_py)?;
     if task.is_none() && !teacher.is_callable() {
         return Err(errors::bad_input(format!(
-            "teacher: expected a task (RiceServing, FeedingTwoD) or a callable (candidate, query) -> bool | (bool, failure_times) | Verdict, got {}",
+            "teacher: expected a task (RiceServing, FeedingTwoD), a Teacher or a callable (candidate, query) -> bool | (bool, failure_times) | Verdict, got {}",
             teacher.repr()?
         )));
     }
@@ -585,10 +586,7 @@ pub fn search<'py>(
     let mut sched = AnySchedule::new(schedule.unwrap_or(&default), &cfg, &demo_traj)?;
     let sc = cfg.search_config();
     let (r, teacher_name) = match task {
-        Some(t) => {
-            let r = py.detach(|| t.search(&demo_traj, &sc, sched.as_dyn()))?;
-            (r, t.teacher_name())
-        }
+        Some(t) => py.detach(|| t.search(&demo_traj, &sc, sched.as_dyn()))?,
         None => {
             let mut t = CallableTeacher::new(teacher, demo);
             let r =
@@ -607,66 +605,92 @@ pub fn search<'py>(
     outcome_dict(py, &o, &schedule_name, &teacher_name)
 }
 
-/// A task as the teacher: its oracle judges (the scale oracle, or the 2D geometric oracle).
-enum TaskTeacher<'a> {
+/// A task as the teacher: its oracle judges (the scale oracle, or the 2D geometric oracle), as
+/// it is or inside a `Teacher` (a simulated person around it, its trials).
+struct TaskTeacher<'a> {
+    task: TaskRef<'a>,
+    model: Option<&'a psps_bench::teacher_cli::TaskTeacher>,
+}
+
+/// The task of a [`TaskTeacher`].
+enum TaskRef<'a> {
     Rice(&'a psps_bench::task::RiceTask),
     TwoD(&'a psps_bench::task::Feeding2dTask),
 }
 
 impl<'a> TaskTeacher<'a> {
     fn of(obj: &'a Bound<'_, PyAny>) -> Option<Self> {
-        if let Ok(t) = obj.cast::<crate::tasks::RiceServing>() {
-            return Some(Self::Rice(&t.get().task));
+        if let Ok(t) = obj.cast::<crate::teachers::PyTeacher>() {
+            let t = t.get();
+            let task = match &t.task {
+                crate::teachers::TaskObj::Rice(r) => TaskRef::Rice(&r.get().task),
+                crate::teachers::TaskObj::TwoD(d) => TaskRef::TwoD(&d.get().task),
+            };
+            return Some(Self {
+                task,
+                model: Some(&t.inner),
+            });
         }
-        obj.cast::<crate::tasks::FeedingTwoD>()
-            .ok()
-            .map(|t| Self::TwoD(&t.get().task))
+        let task = if let Ok(t) = obj.cast::<crate::tasks::RiceServing>() {
+            TaskRef::Rice(&t.get().task)
+        } else {
+            TaskRef::TwoD(&obj.cast::<crate::tasks::FeedingTwoD>().ok()?.get().task)
+        };
+        Some(Self { task, model: None })
     }
 
     fn factory(&self) -> psps::CandidateFactory {
-        match self {
-            Self::Rice(t) => *t.factory(),
-            Self::TwoD(t) => *t.factory(),
+        match self.task {
+            TaskRef::Rice(t) => *t.factory(),
+            TaskRef::TwoD(t) => *t.factory(),
         }
     }
 
     fn delta0(&self) -> f64 {
-        match self {
-            Self::Rice(t) => crate::tasks::rice_delta0(t),
-            Self::TwoD(t) => crate::tasks::feeding2d_delta0(t),
+        match self.task {
+            TaskRef::Rice(t) => crate::tasks::rice_delta0(t),
+            TaskRef::TwoD(t) => crate::tasks::feeding2d_delta0(t),
         }
     }
 
     fn demo(&self) -> &Trajectory {
-        match self {
-            Self::Rice(t) => t.demo(),
-            Self::TwoD(t) => t.demo(),
+        match self.task {
+            TaskRef::Rice(t) => t.demo(),
+            TaskRef::TwoD(t) => t.demo(),
         }
     }
 
-    fn teacher_name(&self) -> String {
-        match self {
-            Self::Rice(_) => "scale".into(),
-            Self::TwoD(_) => "oracle-2d".into(),
-        }
-    }
-
-    /// The search with the task's oracle (built here, on the search's thread).
+    /// The search with the task's oracle (built here, on the search's thread), wrapped in the
+    /// `Teacher`'s model and trials if any; and the teacher's name.
     fn search(
         &self,
         demo: &Trajectory,
         cfg: &psps::SearchConfig,
         schedule: &mut dyn Schedule,
-    ) -> PyResult<Result<SearchOutcome, psps::SearchError>> {
-        Ok(match self {
-            Self::Rice(t) => {
-                let mut o = t.oracle().map_err(crate::tasks::task_err)?;
-                psps::search(demo, cfg, schedule, &mut o, &mut |_| {})
+    ) -> PyResult<(Result<SearchOutcome, psps::SearchError>, String)> {
+        match self.task {
+            TaskRef::Rice(t) => {
+                let o = t.oracle().map_err(crate::tasks::task_err)?;
+                judged(self.model, Box::new(o), demo, cfg, schedule)
             }
-            Self::TwoD(t) => {
-                let mut o = t.oracle();
-                psps::search(demo, cfg, schedule, &mut o, &mut |_| {})
-            }
-        })
+            TaskRef::TwoD(t) => judged(self.model, Box::new(t.oracle()), demo, cfg, schedule),
+        }
     }
+}
+
+/// The search with `oracle`, wrapped in `model` (a `Teacher`'s simulated person and trials) if
+/// given; and the teacher's name.
+fn judged<'t>(
+    model: Option<&psps_bench::teacher_cli::TaskTeacher>,
+    oracle: Box<dyn Teacher + 't>,
+    demo: &Trajectory,
+    cfg: &psps::SearchConfig,
+    schedule: &mut dyn Schedule,
+) -> PyResult<(Result<SearchOutcome, psps::SearchError>, String)> {
+    let mut t = match model {
+        Some(m) => m.wrap(oracle).map_err(errors::to_py)?,
+        None => oracle,
+    };
+    let r = psps::search(demo, cfg, schedule, t.as_mut(), &mut |_| {});
+    Ok((r, t.name()))
 }

@@ -205,5 +205,5 @@ def test_no_delta0_without_a_task_is_value_error():
 
 
 def test_teacher_must_be_callable():
-    with pytest.raises(ValueError, match="teacher: expected a task \\(RiceServing, FeedingTwoD\\) or a callable"):
+    with pytest.raises(ValueError, match="teacher: expected a task \\(RiceServing, FeedingTwoD\\), a Teacher or a callable"):
         pb.search(42, toy_demo(), delta0=0.1)

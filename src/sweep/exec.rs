@@ -3,10 +3,7 @@
 //! (the bundled demonstration, the pile perturbed by the seed, the scale
 //! oracle).
 
-use psps::{
-    DistanceConfig, Feedback, PaperSchedule, ProbabilisticBisection, Schedule, SearchConfig,
-    SearchOutcome, Trajectory,
-};
+use psps::{DistanceConfig, Feedback, Schedule, SearchConfig, SearchOutcome, Trajectory};
 use std::collections::BTreeMap;
 
 use psps_oracles::measurements::Measurement;
@@ -16,10 +13,6 @@ use super::store::RunOutcome;
 use super::Executor;
 use crate::scene::{self, Scene};
 use crate::task::{Overrides, RiceTask, Task};
-
-/// Probability that the teacher's verdict is right, assumed by the
-/// probabilistic-bisection schedule in sweeps.
-pub const PBISECT_P: f64 = 0.9;
 
 /// Runs sweep runs on the scenes in `scenes/` (or given by path).
 #[derive(Debug, Default)]
@@ -43,41 +36,25 @@ fn search_config(spec: &RunSpec) -> SearchConfig {
     }
 }
 
-/// The schedule a run asks for.
+/// The schedule a run asks for (the library's built-in of that name).
 pub fn schedule_for(
     spec: &RunSpec,
     delta0: f64,
     demo: &Trajectory,
     cfg: &SearchConfig,
-) -> Result<Box<dyn Schedule>, String> {
-    Ok(match spec.schedule {
-        ScheduleKind::Pbisect => Box::new(pbisect(delta0, demo, cfg)?),
-        ScheduleKind::Paper => Box::new(
-            PaperSchedule::new(delta0, spec.growth, spec.split).map_err(|e| e.to_string())?,
-        ),
-        ScheduleKind::Majority => Box::new(
-            psps::MajorityBisection::new(
-                delta0,
-                spec.growth,
-                spec.split,
-                psps::schedule::DEFAULT_MAJORITY_VOTES,
-            )
-            .map_err(|e| e.to_string())?,
-        ),
-    })
+) -> Result<Box<dyn Schedule + Send>, String> {
+    builtin(spec.schedule)
+        .build(delta0, spec.growth, spec.split, &cfg.factory(), demo)
+        .map_err(|e| e.to_string())
 }
 
-/// The probabilistic bisection of a run: over [0, the line's delta] (past it every candidate is
-/// the straight line), first asking `delta0` (or half the range if smaller).
-pub fn pbisect(
-    delta0: f64,
-    demo: &Trajectory,
-    cfg: &SearchConfig,
-) -> Result<ProbabilisticBisection, String> {
-    let dmax = cfg.factory().line_delta(demo).map_err(|e| e.to_string())?;
-    ProbabilisticBisection::new(dmax, PBISECT_P)
-        .and_then(|s| s.with_first_query(delta0.min(dmax / 2.0)))
-        .map_err(|e| e.to_string())
+/// The library's built-in schedule of a sweep's schedule name.
+pub fn builtin(kind: ScheduleKind) -> psps::BuiltinSchedule {
+    match kind {
+        ScheduleKind::Paper => psps::BuiltinSchedule::Paper,
+        ScheduleKind::Pbisect => psps::BuiltinSchedule::Pbisect,
+        ScheduleKind::Majority => psps::BuiltinSchedule::Majority,
+    }
 }
 
 /// The feeding-2d task of a headless job (a sweep run, a scan's
