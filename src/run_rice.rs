@@ -158,7 +158,7 @@ pub fn execute(
         .demo_mass_g(task.perturb_seed())
         .map_err(|e| bad_input(format!("{}: {e}", source.describe())))?;
 
-    let mut schedule = cfg.schedule()?;
+    let mut schedule = cfg.schedule_for(demo)?;
     let simulated = matches!(choice, TeacherChoice::Model(_));
     let mut iter_log = |r: &IterationRecord| {
         rec.iteration(r);

@@ -8,6 +8,19 @@ fn summary(dir: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
+/// `psps run --scene feeding-2d --out OUT EXTRA...` in `cwd`.
+fn run_2d(cwd: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> crate::util::Output {
+    let mut args = vec![
+        "run",
+        "--scene",
+        "feeding-2d",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    psps(cwd, &args)
+}
+
 #[test]
 fn default_run_writes_consistent_outputs() {
     let cwd = tmp();
@@ -363,17 +376,7 @@ fn temporal_feedback_keeps_the_next_candidate_near_the_demo_where_it_failed() {
 fn a_failed_run_keeps_the_earlier_results() {
     let cwd = tmp();
     let out = cwd.path().join("out");
-    let run = |extra: &[&str]| {
-        let mut args = vec![
-            "run",
-            "--scene",
-            "feeding-2d",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        psps(cwd.path(), &args)
-    };
+    let run = |extra: &[&str]| run_2d(cwd.path(), &out, extra);
     let o = run(&[]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let files = [
@@ -432,4 +435,56 @@ fn a_failed_run_keeps_the_earlier_results() {
     assert_ne!(std::fs::read(out.join("summary.json")).unwrap(), before[0]);
     let s = summary(&out);
     assert_eq!(s["deltas"][0], 4.0);
+}
+
+/// `psps run --schedule`: `majority` asks each delta until 2 of 3 answers
+/// agree, so against the deterministic 2D oracle it asks each delta twice and
+/// decides as the paper's schedule would: its 6 queries are the paper's first
+/// 3 deltas, each twice, and it learns what the paper's 3-query run learns.
+/// `pbisect` starts at delta0 (or half the straight line's delta). The
+/// default run's summary has no `schedule` key in its config (as before the
+/// flag); an unknown schedule is exit 2 naming the flag.
+#[test]
+fn run_schedule_majority_pbisect_and_the_default() {
+    let cwd = tmp();
+    let run = |name: &str, extra: &[&str]| {
+        let out = cwd.path().join(name);
+        let o = run_2d(cwd.path(), &out, extra);
+        assert_eq!(o.code, 0, "{}\n{}", o.stdout, o.stderr);
+        summary(&out)
+    };
+    let paper = run("paper", &["--iterations", "3"]);
+    assert!(
+        paper["config"].get("schedule").is_none(),
+        "{}",
+        paper["config"]
+    );
+    assert!(paper["schedule"].as_str().unwrap().starts_with("paper("));
+    let majority = run("majority", &["--schedule", "majority"]);
+    assert_eq!(majority["config"]["schedule"], "majority");
+    assert_eq!(
+        majority["schedule"],
+        "majority(delta0=5,growth=2,split=0.5,votes=3)"
+    );
+    let twice: Vec<Value> = paper["deltas"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|d| [d.clone(), d.clone()])
+        .collect();
+    assert_eq!(majority["deltas"].as_array().unwrap(), &twice);
+    for k in ["learned_hash", "best_delta", "bracket"] {
+        assert_eq!(majority[k], paper[k], "{k}");
+    }
+    let pb = run("pbisect", &["--schedule", "pbisect", "--iterations", "2"]);
+    assert!(pb["schedule"]
+        .as_str()
+        .unwrap()
+        .starts_with("pb(delta_max="));
+    assert_eq!(pb["deltas"][0], 5.0);
+    let o = psps(
+        cwd.path(),
+        &["run", "--scene", "feeding-2d", "--schedule", "bisect"],
+    );
+    crate::util::assert_bad_input(&o, &["--schedule", "bisect", "majority"]);
 }

@@ -561,6 +561,7 @@ pub fn search<'py>(
         feedback: self::feedback(feedback, feedback_window, feedback_gain)?,
         smoother: factory.smoother,
         endpoint_weight: factory.distance.endpoint_weight,
+        schedule: psps::BuiltinSchedule::Paper,
     };
     cfg.search_config()
         .validate()

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use psps::{CandidateFactory, Feedback, PaperSchedule, SearchConfig, SmootherKind};
+use psps::{
+    CandidateFactory, Feedback, PaperSchedule, Schedule, SearchConfig, SmootherKind, Trajectory,
+};
 use serde::Serialize;
 
 use crate::exit::bad_input;
@@ -42,6 +44,30 @@ pub enum FeedbackArg {
     Temporal,
 }
 
+/// Which schedule picks the deltas (`--schedule`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScheduleArg {
+    /// The paper's Algorithm 1: delta0, times --growth until the first failure, then the bracket
+    /// split at --split.
+    Paper,
+    /// Probabilistic bisection (Waeber, Frazier and Henderson 2013) for a teacher right 90% of
+    /// the time, over [0, the straight line's delta], first asking delta0.
+    Pbisect,
+    /// The paper's, each delta asked until 2 of 3 answers agree (Feige et al. 1994); the search
+    /// learns the last decided success.
+    Majority,
+}
+
+impl From<ScheduleArg> for psps::BuiltinSchedule {
+    fn from(s: ScheduleArg) -> Self {
+        match s {
+            ScheduleArg::Paper => psps::BuiltinSchedule::Paper,
+            ScheduleArg::Pbisect => psps::BuiltinSchedule::Pbisect,
+            ScheduleArg::Majority => psps::BuiltinSchedule::Majority,
+        }
+    }
+}
+
 /// `psps run`'s flags, as typed.
 #[derive(Debug, Clone, Args)]
 #[command(allow_negative_numbers = true)]
@@ -68,6 +94,10 @@ pub struct RunArgs {
     /// for rice-serving].
     #[arg(long, value_name = "DELTA")]
     pub delta0: Option<f64>,
+
+    /// How the deltas are chosen.
+    #[arg(long, value_enum, default_value_t = ScheduleArg::Paper)]
+    pub schedule: ScheduleArg,
 
     /// Factor delta grows by after each success while no failure is known (> 1).
     #[arg(long, default_value_t = psps::schedule::DEFAULT_GROWTH)]
@@ -221,6 +251,9 @@ pub struct RunConfig {
     pub smoother: SmootherKind,
     /// Weight of the first and last waypoint in D.
     pub endpoint_weight: f64,
+    /// The schedule (recorded only when not the paper's, so a default run's summary is as before).
+    #[serde(skip_serializing_if = "psps::BuiltinSchedule::is_paper")]
+    pub schedule: psps::BuiltinSchedule,
 }
 
 impl RunConfig {
@@ -249,6 +282,13 @@ impl RunConfig {
     /// The paper's schedule with these parameters.
     pub fn schedule(&self) -> Result<PaperSchedule> {
         PaperSchedule::new(self.delta0, self.growth, self.split).map_err(flag_error)
+    }
+
+    /// The schedule `--schedule` names, with these parameters, for `demo`.
+    pub fn schedule_for(&self, demo: &Trajectory) -> Result<Box<dyn Schedule + Send>> {
+        self.schedule
+            .build(self.delta0, self.growth, self.split, &self.factory(), demo)
+            .map_err(flag_error)
     }
 }
 

@@ -21,7 +21,7 @@ pub use crate::recorder::{RerunTarget, DEFAULT_VIEWER_URL};
 pub use crate::task::DemoSource;
 pub use args::{
     flag_error, flag_of, rerun_target, urdf_override, CandidateArgs, FeedbackArg, PhysicsArgs,
-    RunArgs, RunConfig, SmootherArg,
+    RunArgs, RunConfig, ScheduleArg, SmootherArg,
 };
 pub use summary::{summarize, write_records, IterationSummary, Summary};
 
@@ -122,6 +122,7 @@ pub fn resolve(args: &RunArgs, scene: &Scene) -> Result<RunConfig> {
         feedback,
         smoother: args.candidate.smoother.into(),
         endpoint_weight: args.candidate.endpoint_weight,
+        schedule: args.schedule.into(),
     };
     cfg.search_config().validate().map_err(flag_error)?;
     cfg.schedule()?;
@@ -206,7 +207,7 @@ pub fn run_feeding2d_with(
     teacher: &mut dyn Teacher,
     observer: &mut dyn FnMut(&IterationRecord),
 ) -> Result<SearchOutcome> {
-    let mut schedule = cfg.schedule()?;
+    let mut schedule = cfg.schedule_for(demo)?;
     let outcome = psps::search(demo, &cfg.search_config(), &mut schedule, teacher, observer)?;
     Ok(outcome)
 }

@@ -123,7 +123,7 @@ pub fn summarize(
     outcome: &SearchOutcome,
     wall_time_s: f64,
 ) -> Summary {
-    let schedule = cfg.schedule().map(|s| s.name()).unwrap_or_default();
+    let schedule = cfg.schedule_for(demo).map(|s| s.name()).unwrap_or_default();
     let h = &outcome.history;
     Summary {
         scene: scene_name.to_string(),
