@@ -157,7 +157,7 @@ pub fn score_summaries(
         let scores: Vec<super::truth::Score> = rows
             .iter()
             .filter(|r| r.params.schedule_key() == s.key && r.result.error.is_none())
-            .map(|r| super::truth::score(&r.result, d))
+            .map(|r| super::truth::score(&r.result, r.params.schedule, d))
             .collect();
         if scores.is_empty() {
             continue;

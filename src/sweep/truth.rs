@@ -17,7 +17,7 @@ use std::path::Path;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
-use super::grid::{Grid, Named, RunSpec, TruthSpec};
+use super::grid::{Grid, Named, RunSpec, ScheduleKind, TruthSpec};
 use super::store::RunOutcome;
 use crate::exit::{bad_input, internal};
 
@@ -154,20 +154,65 @@ pub struct Score {
     pub true_success: bool,
     /// Failed queries (the risky ones for the person being fed).
     pub failures: usize,
-    /// 1-based query after which the bracket (largest success, smallest
-    /// failure so far) first holds delta*; `None`: never.
+    /// 1-based query after which the bracket first holds delta*; `None`:
+    /// never. The bracket is the largest success and the smallest failure
+    /// so far, of the answers the schedule took: every answer, but for
+    /// `majority` only its decided ones ([`decided_answers`]).
     pub queries_to_contain: Option<usize>,
     /// Demo roughness over learned roughness.
     pub cost_ratio: Option<f64>,
 }
 
-/// Scores a run's row against delta*. A row without `true_success` was
-/// judged by the noise-free oracle itself, so its answer truly succeeds.
-pub fn score(r: &RunOutcome, delta_star: f64) -> Score {
+/// The answers a schedule of `kind` took from a run's raw answers, one per
+/// query: `Some(success)` when the query's answer moved the schedule, `None`
+/// when it did not. Every answer of `paper` and `pbisect`; for `majority`
+/// the answer that decided its delta (the majority of
+/// [`psps::schedule::DEFAULT_MAJORITY_VOTES`] votes), at the query that
+/// decided it, and `None` for the votes before.
+pub fn decided_answers(
+    kind: ScheduleKind,
+    deltas: &[f64],
+    successes: &[bool],
+) -> Vec<Option<bool>> {
+    if kind != ScheduleKind::Majority {
+        return successes.iter().map(|&s| Some(s)).collect();
+    }
+    let need = psps::schedule::DEFAULT_MAJORITY_VOTES / 2 + 1;
+    let (mut yes, mut no) = (0, 0);
+    let mut asked: Option<f64> = None;
+    deltas
+        .iter()
+        .zip(successes)
+        .map(|(&d, &ok)| {
+            if asked != Some(d) {
+                // a new delta: the votes start again (as the schedule does after a decision)
+                (yes, no, asked) = (0, 0, Some(d));
+            }
+            if ok {
+                yes += 1;
+            } else {
+                no += 1;
+            }
+            if yes >= need || no >= need {
+                asked = None;
+                Some(yes >= need)
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// Scores a run's row (of a run with schedule `kind`) against delta*. A row
+/// without `true_success` was judged by the noise-free oracle itself, so its
+/// answer truly succeeds.
+pub fn score(r: &RunOutcome, kind: ScheduleKind, delta_star: f64) -> Score {
     let learned = r.best_delta.unwrap_or(0.0);
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
     let mut queries_to_contain = None;
-    for (i, (&d, &ok)) in r.deltas.iter().zip(&r.successes).enumerate() {
+    let taken = decided_answers(kind, &r.deltas, &r.successes);
+    for (i, (&d, ok)) in r.deltas.iter().zip(taken).enumerate() {
+        let Some(ok) = ok else { continue };
         if ok {
             lo = lo.max(d);
         } else {
@@ -211,7 +256,7 @@ mod tests {
             &[true, false, false, true, false],
             Some(0.125),
         );
-        let s = score(&r, 0.095);
+        let s = score(&r, ScheduleKind::Paper, 0.095);
         assert!(s.unsafe_answer);
         assert!((s.delta_error - 0.03).abs() < 1e-12);
         assert_eq!(s.failures, 3);
@@ -229,14 +274,68 @@ mod tests {
                 Some(0.0875),
             )
         };
-        let s = score(&r, 0.095);
+        let s = score(&r, ScheduleKind::Paper, 0.095);
         assert!(!s.unsafe_answer);
         assert!((s.delta_error + 0.0075).abs() < 1e-12);
         assert!(s.true_success);
         // [0, 0.1) holds 0.095 from the first failure on
         assert_eq!(s.queries_to_contain, Some(1));
         // No success at all: the answer is the demo, delta 0, safe
-        let s = score(&row(&[0.1, 0.05], &[false, false], None), 0.095);
+        let s = score(
+            &row(&[0.1, 0.05], &[false, false], None),
+            ScheduleKind::Paper,
+            0.095,
+        );
         assert!(!s.unsafe_answer && (s.delta_error + 0.095).abs() < 1e-12);
+    }
+
+    /// Issue 14: `majority`'s bracket moves only by decided answers, so its
+    /// queries-until-the-bracket-holds-delta* counts those, not a minority
+    /// vote (which, taken raw, would close the bracket below delta*).
+    #[test]
+    fn majority_is_scored_by_its_decided_answers() {
+        // delta* = 0.15. 0.1: yes, no (a wrong vote), yes: decided yes at
+        // query 3; 0.2: no, no: decided no at query 5 -> [0.1, 0.2) holds it;
+        // then the split (0.15 up to rounding): yes, yes. The deltas are the
+        // library schedule's own, driven by these answers.
+        let answers = [true, false, true, false, false, true, true];
+        let mut m = psps::MajorityBisection::new(0.1, 2.0, 0.5, 3).unwrap();
+        let (mut deltas, mut brackets) = (Vec::new(), Vec::new());
+        for &ok in &answers {
+            use psps::Schedule;
+            let d = m.next_delta().unwrap();
+            m.observe(d, ok);
+            deltas.push(d);
+            brackets.push(m.bracket());
+        }
+        assert_eq!(deltas[..5], [0.1, 0.1, 0.1, 0.2, 0.2]);
+        assert!((deltas[5] - 0.15).abs() < 1e-12 && deltas[6] == deltas[5]);
+        assert_eq!(
+            decided_answers(ScheduleKind::Majority, &deltas, &answers),
+            [None, None, Some(true), None, Some(false), None, Some(true)]
+        );
+        // the schedule's bracket moved exactly at the decided answers
+        assert_eq!(brackets[1], (0.0, None));
+        assert_eq!(brackets[2], (0.1, None));
+        assert_eq!(brackets[4], (0.1, Some(0.2)));
+        let r = row(&deltas, &answers, Some(0.15));
+        assert_eq!(
+            score(&r, ScheduleKind::Majority, 0.15).queries_to_contain,
+            Some(5)
+        );
+        // raw, the minority "no" at 0.1 would have closed the bracket at 0.1: never holds 0.15
+        assert_eq!(
+            score(&r, ScheduleKind::Paper, 0.15).queries_to_contain,
+            None
+        );
+        // a delta asked again after its decision (the bracket cannot split further) votes anew
+        assert_eq!(
+            decided_answers(
+                ScheduleKind::Majority,
+                &[0.1, 0.1, 0.1, 0.1],
+                &[true, true, false, false]
+            ),
+            [None, Some(true), None, Some(false)]
+        );
     }
 }
