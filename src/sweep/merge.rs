@@ -124,6 +124,23 @@ pub struct GroupScores {
     pub contained_runs: usize,
     /// Mean queries until it did, over those runs.
     pub queries_to_contain_mean: Option<f64>,
+    /// Runs scored against their own pile's delta* as well (the truth scan
+    /// holds the run's seed and the pile's crossing lies inside its range).
+    pub pile_scored: usize,
+    /// Mean of learned delta minus the run's own pile's delta*, over those.
+    pub pile_delta_error_mean: Option<f64>,
+    /// Fraction of those whose learned delta lies above their pile's delta*.
+    pub pile_unsafe_rate: Option<f64>,
+}
+
+/// A setup's truth and the folder whose `truth.json` holds it (its scan's
+/// rows give each pile's own delta*, [`super::truth::per_pile`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TruthAt {
+    /// The truth.
+    pub truth: super::truth::Truth,
+    /// The sweep folder.
+    pub dir: PathBuf,
 }
 
 /// z of a two-sided 90% interval.
@@ -141,23 +158,30 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
 }
 
 /// Scores each group's runs against the truth of its setup (`truth` maps
-/// [`super::truth::setup_text`] to it); groups without a delta* stay unscored.
+/// [`super::truth::setup_text`] to it), pooled and, where the scan has the
+/// run's pile, against that pile's own delta*; groups without a delta* stay
+/// unscored. A truth folder whose scan rows cannot be read is an error.
 pub fn score_summaries(
     summaries: &mut [ScheduleSummary],
     rows: &[RunRow],
-    truth: &BTreeMap<String, super::truth::Truth>,
-) {
+    truth: &BTreeMap<String, TruthAt>,
+) -> Result<(), MergeError> {
     for s in summaries.iter_mut() {
-        let Some(d) = truth
-            .get(&super::truth::setup_text(&s.params))
-            .and_then(|t| t.delta_star)
-        else {
+        let Some(at) = truth.get(&super::truth::setup_text(&s.params)) else {
             continue;
         };
+        let Some(d) = at.truth.delta_star else {
+            continue;
+        };
+        let piles = super::truth::per_pile(&at.dir, &at.truth, s.params.threshold_or_default())
+            .map_err(|e| MergeError::Truth(format!("{e:#}")))?;
         let scores: Vec<super::truth::Score> = rows
             .iter()
             .filter(|r| r.params.schedule_key() == s.key && r.result.error.is_none())
-            .map(|r| super::truth::score(&r.result, r.params.schedule, d))
+            .map(|r| {
+                let own = piles.get(&r.params.seed).and_then(|c| c.delta());
+                super::truth::score(&r.result, r.params.schedule, d, own)
+            })
             .collect();
         if scores.is_empty() {
             continue;
@@ -177,6 +201,8 @@ pub fn score_summaries(
             .iter()
             .filter_map(|x| x.queries_to_contain.map(|q| q as f64))
             .collect();
+        let own: Vec<(f64, bool)> = scores.iter().filter_map(|x| x.pile).collect();
+        let own_errors: Vec<f64> = own.iter().map(|p| p.0).collect();
         s.scores = Some(GroupScores {
             delta_star: d,
             scored: n,
@@ -190,8 +216,13 @@ pub fn score_summaries(
             true_success_hi: hi,
             contained_runs: contained.len(),
             queries_to_contain_mean: mean(&contained),
+            pile_scored: own.len(),
+            pile_delta_error_mean: mean(&own_errors),
+            pile_unsafe_rate: (!own.is_empty())
+                .then(|| own.iter().filter(|p| p.1).count() as f64 / own.len() as f64),
         });
     }
+    Ok(())
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
@@ -237,10 +268,8 @@ pub fn collect_rows(dirs: &[PathBuf]) -> Result<Vec<RunRow>, MergeError> {
 
 /// The union of the folders' `truth.json`; two folders that disagree on a
 /// setup's truth are an error.
-pub fn collect_truth(
-    dirs: &[PathBuf],
-) -> Result<BTreeMap<String, super::truth::Truth>, MergeError> {
-    let mut all: BTreeMap<String, (super::truth::Truth, String)> = BTreeMap::new();
+pub fn collect_truth(dirs: &[PathBuf]) -> Result<BTreeMap<String, TruthAt>, MergeError> {
+    let mut all: BTreeMap<String, (super::truth::Truth, &PathBuf)> = BTreeMap::new();
     for dir in dirs {
         let Some(map) = super::truth::read(dir).map_err(|e| MergeError::Truth(format!("{e:#}")))?
         else {
@@ -250,18 +279,30 @@ pub fn collect_truth(
             match all.get(&k) {
                 Some((old, where_)) if old != &t => {
                     return Err(MergeError::Truth(format!(
-                        "the truth of {k} differs between {where_} and {}",
+                        "the truth of {k} differs between {} and {}",
+                        where_.display(),
                         dir.display()
                     )))
                 }
                 Some(_) => {}
                 None => {
-                    all.insert(k, (t, dir.display().to_string()));
+                    all.insert(k, (t, dir));
                 }
             }
         }
     }
-    Ok(all.into_iter().map(|(k, (t, _))| (k, t)).collect())
+    Ok(all
+        .into_iter()
+        .map(|(k, (truth, dir))| {
+            (
+                k,
+                TruthAt {
+                    truth,
+                    dir: dir.clone(),
+                },
+            )
+        })
+        .collect())
 }
 
 /// Aggregates rows (any order) per schedule, sorted by schedule key.
@@ -325,15 +366,16 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
          cost_ratio_mean,cost_ratio_std,cost_ratio_min,cost_ratio_max,failures_mean,failures_total,\
          bracket_width_mean,no_failure_runs,first_failure_mean,final_mass_g_mean,threshold,teacher,\
          delta_star,scored,delta_error_mean,delta_error_lo,delta_error_hi,abs_error_mean,unsafe_rate,\
-         true_success_rate,true_success_lo,true_success_hi,contained_runs,queries_to_contain_mean\n",
+         true_success_rate,true_success_lo,true_success_hi,contained_runs,queries_to_contain_mean,\
+         pile_scored,pile_delta_error_mean,pile_unsafe_rate\n",
     );
     for x in summaries {
         let p = &x.params;
         let scores = x.scores.as_ref().map_or_else(
-            || ",".repeat(11),
+            || ",".repeat(14),
             |g| {
                 format!(
-                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     g.delta_star,
                     g.scored,
                     g.delta_error_mean,
@@ -345,7 +387,10 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
                     g.true_success_lo,
                     g.true_success_hi,
                     g.contained_runs,
-                    opt(g.queries_to_contain_mean)
+                    opt(g.queries_to_contain_mean),
+                    g.pile_scored,
+                    opt(g.pile_delta_error_mean),
+                    opt(g.pile_unsafe_rate)
                 )
             },
         );
@@ -395,7 +440,7 @@ pub fn merge(args: &MergeArgs) -> Result<Vec<ScheduleSummary>, MergeError> {
     let rows = collect_rows(&args.dirs)?;
     let mut summaries = summarize(&rows);
     let truth = collect_truth(&args.dirs)?;
-    score_summaries(&mut summaries, &rows, &truth);
+    score_summaries(&mut summaries, &rows, &truth)?;
     let werr = |p: &Path, e: String| MergeError::Write(p.display().to_string(), e);
     std::fs::create_dir_all(&args.out).map_err(|e| werr(&args.out, e.to_string()))?;
     let csv_path = args.out.join("summary.csv");
@@ -456,6 +501,110 @@ mod tests {
                 error: None,
             },
         }
+    }
+
+    /// Issue 14: delta* is the mean over piles, so an oracle run can be
+    /// flagged unsafe while safe on its own pile. Where the truth scan holds
+    /// the run's pile, the run is also scored against that pile's own
+    /// crossing (threshold x that pile's demo grams); the pooled score stays.
+    #[test]
+    fn runs_are_also_scored_against_their_own_piles_delta_star() {
+        use crate::scan::{ScanJob, ScanOutcome};
+        let dir = std::env::temp_dir().join(format!("psps-merge-piles-{}", std::process::id()));
+        let scan_dir = dir.join("truth").join("k");
+        std::fs::create_dir_all(&scan_dir).unwrap();
+        // pile 0: demo 20 g, so 10 g at 0.5: 12, 9, 6 g cross at 0.09 + 2/3 x 0.01;
+        // pile 1: demo 22 g, 11 g: 14, 12, 8 g cross at 0.1 + 1/4 x 0.01.
+        let piles = [(0u64, 20.0, [12.0, 9.0, 6.0]), (1, 22.0, [14.0, 12.0, 8.0])];
+        let mut lines = String::new();
+        for (seed, demo, grams) in piles {
+            for (delta, g) in [0.09, 0.1, 0.11].into_iter().zip(grams) {
+                let job = ScanJob {
+                    scene: "x".into(),
+                    setup: "k".into(),
+                    delta,
+                    seed,
+                };
+                let row = super::super::store::Row {
+                    id: crate::sweep::Job::id(&job),
+                    params: job,
+                    result: ScanOutcome {
+                        target_g: Some(g),
+                        demo_g: Some(demo),
+                        valid: true,
+                        success: g >= 0.5 * demo,
+                        clearance_px: None,
+                        value: g,
+                        reference: demo,
+                        reason: String::new(),
+                        error: None,
+                    },
+                };
+                lines += &(serde_json::to_string(&row).unwrap() + "\n");
+            }
+        }
+        std::fs::write(scan_dir.join("runs.jsonl"), lines).unwrap();
+        let truth = super::super::truth::Truth {
+            key: "k".into(),
+            delta_star: Some(0.0997),
+            delta_star_kind: "inside".into(),
+            lo: Some(0.099),
+            hi: Some(0.1004),
+            spec: super::super::grid::TruthSpec {
+                deltas: "0.09..0.11:0.01".into(),
+                seeds: 2,
+            },
+        };
+        let own = super::super::truth::per_pile(&dir, &truth, 0.5).unwrap();
+        let at = |s: u64| own[&s].delta().unwrap();
+        assert!((at(0) - (0.09 + 0.01 * 2.0 / 3.0)).abs() < 1e-12, "{own:?}");
+        assert!((at(1) - 0.1025).abs() < 1e-12, "{own:?}");
+        // seed 0 learned 0.095 (safe both ways), seed 1 learned 0.1 (above the
+        // pooled 0.0997, below its own 0.1025), seed 5 (not scanned) 0.09
+        let rows: Vec<RunRow> = [(0, 0.095), (1, 0.1), (5, 0.09)]
+            .into_iter()
+            .map(|(seed, learned)| {
+                let mut r = row(seed, 2.0, 2.0, Some(0.2));
+                r.result.best_delta = Some(learned);
+                r
+            })
+            .collect();
+        let mut sums = summarize(&rows);
+        let text = super::super::truth::setup_text(&rows[0].params);
+        let map = BTreeMap::from([(
+            text,
+            TruthAt {
+                truth,
+                dir: dir.clone(),
+            },
+        )]);
+        score_summaries(&mut sums, &rows, &map).unwrap();
+        let g = sums[0].scores.as_ref().unwrap();
+        assert_eq!(g.scored, 3);
+        assert!(
+            (g.unsafe_rate - 1.0 / 3.0).abs() < 1e-12,
+            "pooled: seed 1 is above 0.0997"
+        );
+        assert_eq!(g.pile_scored, 2);
+        assert_eq!(
+            g.pile_unsafe_rate,
+            Some(0.0),
+            "on its own pile seed 1 is safe"
+        );
+        let want = ((0.095 - at(0)) + (0.1 - at(1))) / 2.0;
+        assert!((g.pile_delta_error_mean.unwrap() - want).abs() < 1e-12);
+        let csv = summary_csv(&sums);
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let vals: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(head.len(), vals.len());
+        let col = |n: &str| vals[head.iter().position(|h| *h == n).unwrap()];
+        assert_eq!((col("pile_scored"), col("pile_unsafe_rate")), ("2", "0"));
+        // an older folder without the scan's rows: no pile scores, the pooled ones as before
+        std::fs::remove_dir_all(&dir).unwrap();
+        let mut sums = summarize(&rows);
+        score_summaries(&mut sums, &rows, &map).unwrap();
+        let g = sums[0].scores.as_ref().unwrap();
+        assert_eq!((g.scored, g.pile_scored, g.pile_unsafe_rate), (3, 0, None));
     }
 
     #[test]

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use super::grid::{Grid, Named, RunSpec, ScheduleKind, TruthSpec};
 use super::store::RunOutcome;
 use crate::exit::{bad_input, internal};
+use crate::scan::Crossing;
 
 /// The file in a sweep folder that maps setups to their truth.
 pub const TRUTH_FILE: &str = "truth.json";
@@ -142,6 +143,48 @@ pub fn read(dir: &Path) -> Result<Option<BTreeMap<String, Truth>>> {
     }
 }
 
+/// Each pile's own delta* of a setup's truth, by seed: where the pile's
+/// curve (the scan's grams at each delta on that seed) first goes below the
+/// threshold fraction `fraction` of the demo's grams on that same pile, as
+/// the scale oracle judges it, interpolated as the pooled delta*
+/// ([`crate::scan::stats::crossing`]). Read from the scan's rows in
+/// `<dir>/truth/<key>/runs.jsonl` (no rollout; an older sweep folder
+/// merges as it is); seeds the folder holds no complete curve of are left
+/// out.
+pub fn per_pile(dir: &Path, truth: &Truth, fraction: f64) -> Result<BTreeMap<u64, Crossing>> {
+    use crate::scan::{ScanJob, ScanOutcome};
+    let path = dir.join("truth").join(&truth.key).join("runs.jsonl");
+    let (rows, _, _) = super::store::read_rows::<ScanJob, ScanOutcome>(&path)
+        .map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
+    let deltas = crate::scan::parse_deltas(&truth.spec.deltas)
+        .map_err(|e| bad_input(format!("{}: truth_deltas: {e}", path.display())))?;
+    let mut curves: BTreeMap<u64, BTreeMap<u64, &ScanOutcome>> = BTreeMap::new();
+    for r in &rows {
+        let j = &r.params;
+        if j.setup == truth.key && j.seed < truth.spec.seeds && r.result.error.is_none() {
+            curves
+                .entry(j.seed)
+                .or_default()
+                .insert(j.delta.to_bits(), &r.result);
+        }
+    }
+    let mut piles = BTreeMap::new();
+    for (seed, at) in curves {
+        let curve: Option<Vec<(f64, f64)>> = deltas
+            .iter()
+            .map(|d| at.get(&d.to_bits()).map(|o| (*d, o.value)))
+            .collect();
+        let (Some(curve), Some(first)) = (curve, at.get(&deltas[0].to_bits())) else {
+            continue;
+        };
+        piles.insert(
+            seed,
+            crate::scan::stats::crossing(&curve, fraction * first.reference),
+        );
+    }
+    Ok(piles)
+}
+
 /// A run scored against its setup's delta*.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Score {
@@ -161,6 +204,10 @@ pub struct Score {
     pub queries_to_contain: Option<usize>,
     /// Demo roughness over learned roughness.
     pub cost_ratio: Option<f64>,
+    /// Against the run's own pile's delta* ([`per_pile`]), when the truth
+    /// scan's seeds include the run's seed and the pile's crossing lies
+    /// inside the scanned range: (learned delta minus it, whether above it).
+    pub pile: Option<(f64, bool)>,
 }
 
 /// The answers a schedule of `kind` took from a run's raw answers, one per
@@ -206,7 +253,12 @@ pub fn decided_answers(
 /// Scores a run's row (of a run with schedule `kind`) against delta*. A row
 /// without `true_success` was judged by the noise-free oracle itself, so its
 /// answer truly succeeds.
-pub fn score(r: &RunOutcome, kind: ScheduleKind, delta_star: f64) -> Score {
+pub fn score(
+    r: &RunOutcome,
+    kind: ScheduleKind,
+    delta_star: f64,
+    pile_delta_star: Option<f64>,
+) -> Score {
     let learned = r.best_delta.unwrap_or(0.0);
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
     let mut queries_to_contain = None;
@@ -229,6 +281,7 @@ pub fn score(r: &RunOutcome, kind: ScheduleKind, delta_star: f64) -> Score {
         failures: r.failures,
         queries_to_contain,
         cost_ratio: r.cost_ratio,
+        pile: pile_delta_star.map(|p| (learned - p, learned > p)),
     }
 }
 
@@ -256,7 +309,7 @@ mod tests {
             &[true, false, false, true, false],
             Some(0.125),
         );
-        let s = score(&r, ScheduleKind::Paper, 0.095);
+        let s = score(&r, ScheduleKind::Paper, 0.095, None);
         assert!(s.unsafe_answer);
         assert!((s.delta_error - 0.03).abs() < 1e-12);
         assert_eq!(s.failures, 3);
@@ -274,7 +327,7 @@ mod tests {
                 Some(0.0875),
             )
         };
-        let s = score(&r, ScheduleKind::Paper, 0.095);
+        let s = score(&r, ScheduleKind::Paper, 0.095, None);
         assert!(!s.unsafe_answer);
         assert!((s.delta_error + 0.0075).abs() < 1e-12);
         assert!(s.true_success);
@@ -285,6 +338,7 @@ mod tests {
             &row(&[0.1, 0.05], &[false, false], None),
             ScheduleKind::Paper,
             0.095,
+            None,
         );
         assert!(!s.unsafe_answer && (s.delta_error + 0.095).abs() < 1e-12);
     }
@@ -320,12 +374,12 @@ mod tests {
         assert_eq!(brackets[4], (0.1, Some(0.2)));
         let r = row(&deltas, &answers, Some(0.15));
         assert_eq!(
-            score(&r, ScheduleKind::Majority, 0.15).queries_to_contain,
+            score(&r, ScheduleKind::Majority, 0.15, None).queries_to_contain,
             Some(5)
         );
         // raw, the minority "no" at 0.1 would have closed the bracket at 0.1: never holds 0.15
         assert_eq!(
-            score(&r, ScheduleKind::Paper, 0.15).queries_to_contain,
+            score(&r, ScheduleKind::Paper, 0.15, None).queries_to_contain,
             None
         );
         // a delta asked again after its decision (the bracket cannot split further) votes anew
