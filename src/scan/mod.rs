@@ -108,6 +108,29 @@ pub enum Setup {
     },
 }
 
+/// A scan's setup key: FNV-1a (16 hex digits) of the task's provenance
+/// (scene kind and content hash, demo, URDF, physics after overrides, food
+/// and its preset, threshold) and of the candidate factory. Left out: the
+/// files' absolute paths (the content hashes stand for them, so a clone
+/// elsewhere finds its truth), and what the scan's seeds vary: the pile seed
+/// on rice-serving, the drawn demonstration (its seed and hash) on
+/// feeding-2d.
+pub fn setup_key(p: &psps_oracles::provenance::Provenance, factory: &CandidateFactory) -> String {
+    let mut p = p.clone();
+    p.scene_file.clear();
+    p.demo_file = None;
+    p.urdf_file = None;
+    p.pile_seed = None;
+    if p.demo_seed.take().is_some() {
+        p.demo_hash.clear();
+    }
+    let text = format!(
+        "{};factory={factory:?}",
+        serde_json::to_string(&p).expect("a provenance serializes")
+    );
+    format!("{:016x}", fnv1a(text.as_bytes()))
+}
+
 thread_local! {
     /// One scale oracle per (setup, seed) and thread: the demo is rolled out
     /// once per pile and thread, not once per candidate.
@@ -127,17 +150,6 @@ impl Setup {
     ) -> Result<Self> {
         let loc = scene::locate(scene_arg)?;
         let s = scene::load(&loc)?;
-        let text = std::fs::read(&loc.path)
-            .map_err(|e| bad_input(format!("{}: {e}", loc.path.display())))?;
-        let key_of = |parts: &[&[u8]]| {
-            let mut all = Vec::new();
-            for p in parts {
-                all.extend_from_slice(&(p.len() as u64).to_le_bytes());
-                all.extend_from_slice(p);
-            }
-            format!("{:016x}", fnv1a(&all))
-        };
-        let fac = format!("{factory:?}");
         match s {
             Scene::Feeding2d(scene) => {
                 if threshold.is_some() {
@@ -150,33 +162,28 @@ impl Setup {
                         "--food: only rice-serving scenes have food presets",
                     ));
                 }
-                let key = key_of(&[b"feeding-2d", &text, fac.as_bytes()]);
+                let p = crate::sweep::exec::feeding2d_task(&scene, 0, factory)
+                    .map_err(bad_input)?
+                    .provenance()
+                    .clone();
+                let key = setup_key(&p, &factory);
                 Ok(Setup::Feeding2d {
                     scene,
                     factory,
                     key,
                 })
             }
-            Scene::RiceServing { path, .. } => {
+            Scene::RiceServing { ref path, .. } => {
+                let path = path.clone();
                 let threshold = threshold.unwrap_or(crate::sweep::grid::DEFAULT_THRESHOLD);
                 if !(threshold > 0.0 && threshold <= 1.0) {
                     return Err(bad_input(format!(
                         "--threshold: expected a fraction of the demo's mass in (0, 1], found {threshold}"
                     )));
                 }
-                let c = psps_sim::rice::SceneConfig::from_file(&path)
-                    .map_err(|e| bad_input(e.to_string()))?;
-                let demo_path = path.parent().unwrap_or(Path::new("")).join(&c.demo);
-                let demo = std::fs::read(&demo_path)
-                    .map_err(|e| bad_input(format!("{}: {e}", demo_path.display())))?;
-                let key = key_of(&[
-                    b"rice-serving",
-                    &text,
-                    &demo,
-                    &threshold.to_le_bytes(),
-                    fac.as_bytes(),
-                    food.unwrap_or("").as_bytes(),
-                ]);
+                let p = crate::sweep::exec::rice_provenance(&loc, s, food, threshold)
+                    .map_err(bad_input)?;
+                let key = setup_key(&p, &factory);
                 Ok(Setup::Rice {
                     path,
                     threshold,
@@ -188,8 +195,8 @@ impl Setup {
         }
     }
 
-    /// The setup's key: FNV-1a of the scene file, its demo file (rice), the
-    /// threshold, the food and the candidate factory.
+    /// The setup's key ([`setup_key`]): the task's provenance and the
+    /// candidate factory.
     pub fn key(&self) -> &str {
         match self {
             Setup::Feeding2d { key, .. } | Setup::Rice { key, .. } => key,
@@ -289,6 +296,27 @@ impl Setup {
     }
 }
 
+/// A folder that holds a scan of another setup key is refused before
+/// anything in it changes, saying why: the setup differs, or the folder was
+/// written by a psps that keyed setups by their files' bytes rather than by
+/// the task's provenance ([`setup_key`]).
+fn refuse_another_setup(out: &Path, key: &str) -> Result<()> {
+    let path = out.join("grid.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let old = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v["grid"]["scan"]["setup"].as_str().map(String::from));
+    match old {
+        Some(old) if old != key => Err(bad_input(format!(
+            "{}: this folder holds a scan of setup {old}, and this setup's key is {key}: either the setup differs (scene, demo, URDF, physics, food, threshold or candidate factory), or the folder was written by an older psps, which keyed a setup by its files' bytes instead of the task's provenance; scan into another --out (its rows stay readable where they are)",
+            out.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Runs (or resumes) the scan of `setup` at `deltas` on seeds `0..seeds`
 /// in `out`, on `jobs` threads; returns the rows and statistics (nothing
 /// written but runs.jsonl). A rollout that failed to run is an error naming it.
@@ -302,6 +330,7 @@ pub fn scan(
     out: &Path,
 ) -> Result<ScanResult> {
     let lock = store::FolderLock::take(out).map_err(|e| bad_input(e.to_string()))?;
+    refuse_another_setup(out, setup.key())?;
     let mine: Vec<ScanJob> = deltas
         .iter()
         .flat_map(|&delta| {
@@ -645,4 +674,94 @@ pub fn execute(args: &ScanArgs) -> Result<u8> {
     );
     println!("  wrote {}", out.display());
     Ok(crate::exit::OK)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 14: a scan's setup is keyed by the task's provenance: the same
+    /// setup found through another path, on another pile seed or with
+    /// another drawn 2D demonstration (what the scan's seeds vary) keeps its
+    /// key; any recorded part of the setup, or the candidate factory,
+    /// changes it.
+    #[test]
+    fn the_setup_key_is_the_tasks_provenance() {
+        let loc = scene::locate("feeding-2d").unwrap();
+        let Scene::Feeding2d(s) = scene::load(&loc).unwrap() else {
+            panic!("feeding-2d is a 2D scene")
+        };
+        let f = CandidateFactory::default();
+        let p = crate::sweep::exec::feeding2d_task(&s, 0, f)
+            .unwrap()
+            .provenance()
+            .clone();
+        let key = setup_key(&p, &f);
+        assert_eq!(key.len(), 16);
+        let other_demo = crate::sweep::exec::feeding2d_task(&s, 7, f)
+            .unwrap()
+            .provenance()
+            .clone();
+        assert_ne!(other_demo.demo_hash, p.demo_hash);
+        assert_eq!(setup_key(&other_demo, &f), key, "the seeds' demos");
+        let same: [fn(&mut psps_oracles::provenance::Provenance); 3] = [
+            |p| p.scene_file = "/elsewhere/feeding-2d.toml".into(),
+            |p| p.pile_seed = Some(3),
+            |p| p.urdf_file = Some("/elsewhere/pepper.urdf".into()),
+        ];
+        for change in same {
+            let mut q = p.clone();
+            change(&mut q);
+            assert_eq!(setup_key(&q, &f), key, "{q:?}");
+        }
+        let differ: [fn(&mut psps_oracles::provenance::Provenance); 5] = [
+            |p| p.scene_hash = "0000000000000000".into(),
+            |p| p.threshold = Some(0.4),
+            |p| p.food = Some("candy".into()),
+            |p| p.urdf_hash = Some("0123456789abcdef".into()),
+            |p| p.kind = "rice-serving".into(),
+        ];
+        for change in differ {
+            let mut q = p.clone();
+            change(&mut q);
+            assert_ne!(setup_key(&q, &f), key, "{q:?}");
+        }
+        let discrete = CandidateFactory {
+            smoother: psps::SmootherKind::Discrete,
+            ..f
+        };
+        assert_ne!(setup_key(&p, &discrete), key);
+        // the scan of the scene has that key
+        let setup = Setup::new("feeding-2d", None, None, f).unwrap();
+        assert_eq!(setup.key(), key);
+    }
+
+    /// A folder holding a scan of another setup key (a setup that differs,
+    /// or one written by a psps that keyed setups by their files' bytes) is
+    /// refused before anything in it changes, saying so.
+    #[test]
+    fn a_folder_of_another_setup_key_is_refused_saying_why() {
+        let dir = std::env::temp_dir().join(format!("psps-scan-key-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let grid = r#"{"fingerprint":"x","runs":2,"grid":{"scan":{"setup":"00000000deadbeef"}}}"#;
+        std::fs::write(dir.join("grid.json"), grid).unwrap();
+        let e = format!(
+            "{:#}",
+            refuse_another_setup(&dir, "0123456789abcdef").unwrap_err()
+        );
+        assert!(
+            e.contains("00000000deadbeef") && e.contains("older psps") && e.contains("--out"),
+            "{e}"
+        );
+        assert_eq!(
+            crate::exit::classify(&refuse_another_setup(&dir, "x").unwrap_err()),
+            crate::exit::BAD_INPUT
+        );
+        refuse_another_setup(&dir, "00000000deadbeef").unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.join("grid.json")).unwrap(),
+            grid
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -13,8 +13,9 @@ use crate::sweep::store::{Job, Row};
 pub struct ScanJob {
     /// The scene as given.
     pub scene: String,
-    /// The setup's key ([`super::Setup::key`]): the scene file, its demo, the
-    /// threshold and the candidate factory. A folder of another setup is refused.
+    /// The setup's key ([`super::Setup::key`], [`super::setup_key`]): the
+    /// task's provenance and the candidate factory. A folder of another setup
+    /// is refused.
     pub setup: String,
     /// The candidate's delta (rad or px).
     pub delta: f64,

@@ -193,6 +193,21 @@ fn rice_task(
     Ok(*task)
 }
 
+/// The provenance of the rice-serving task of the scene `loc` (its
+/// `scene`, read), `food` and `threshold` (the pile seed 0): what a scan's
+/// setup key is made of. No pile is settled.
+pub fn rice_provenance(
+    loc: &scene::Located,
+    scene: Scene,
+    food: Option<&str>,
+    threshold: f64,
+) -> Result<psps_oracles::provenance::Provenance, String> {
+    let task = rice_task(loc, scene, food, psps::CandidateFactory::default())?
+        .with_threshold(threshold)
+        .map_err(|e| e.to_string())?;
+    Ok(task.provenance().clone())
+}
+
 /// The demonstration and the scale oracle of a headless rice-serving job
 /// (a scan's rollout) on the scene file `path`: the task's demo, its pile
 /// settled once per process and perturbed by `seed` (0: as settled), the

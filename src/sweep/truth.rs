@@ -39,8 +39,9 @@ pub fn setup_text(p: &RunSpec) -> String {
 /// One setup's truth, in `truth.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Truth {
-    /// The scan's setup key (`psps scan`'s: the scene file, its demo, the
-    /// threshold, the candidate factory): the folder under `truth/`.
+    /// The scan's setup key (`psps scan`'s, [`crate::scan::setup_key`]: the
+    /// task's provenance and the candidate factory; an older folder's key,
+    /// of the files' bytes, is read as it is): the folder under `truth/`.
     pub key: String,
     /// delta* (rad or px), `None` when outside the scanned range.
     pub delta_star: Option<f64>,
