@@ -587,7 +587,40 @@ fn lenient_on_rice_serving_judges_by_its_fraction() {
         &std::fs::read_to_string(d.path().join("fit3/fitted_model.json")).unwrap(),
     )
     .unwrap();
-    assert!(model["fit"].is_object(), "{model}");
+    // Issue 14, `fitted:FILE` end to end: the curve is the maximum-likelihood
+    // one of the person's answers at the re-judged masses: it solves the
+    // logistic model's likelihood equations, computed here independently.
+    let f = &model["fit"];
+    assert_eq!(
+        (f["n"].as_u64(), f["successes"].as_u64()),
+        (Some(3), Some(2))
+    );
+    let (mid, slope) = (
+        f["midpoint"].as_f64().unwrap(),
+        f["slope"].as_f64().unwrap(),
+    );
+    let demo = v[0]["measurements"]["demo_mass_g"].as_f64().unwrap();
+    let (mut d_mid, mut d_slope) = (0.0, 0.0);
+    for (i, r) in v.iter().enumerate() {
+        let x = mass(r) / demo;
+        let p = 1.0 / (1.0 + (-slope * (x - mid)).exp());
+        let y = f64::from(u8::from(by_mass[1] != i));
+        d_mid += y - p;
+        d_slope += (y - p) * (x - mid);
+    }
+    assert!(
+        d_mid.abs() < 1e-6 && d_slope.abs() < 1e-6,
+        "{d_mid} {d_slope} {model}"
+    );
+    let run = verdict_lines(&d.path().join("fit3/verdicts.jsonl"));
+    assert!(
+        run[0]["teacher"]
+            .as_str()
+            .unwrap()
+            .starts_with(&format!("fitted:{}(midpoint=", three.display())),
+        "{}",
+        run[0]["teacher"]
+    );
 }
 
 #[test]
