@@ -640,16 +640,16 @@ fn psps_modules_form_a_dag() {
     assert_dag("psps/src/lib.rs");
 }
 
-/// The root crate's cycles, none new: `sweep::merge` <-> `sweep::plot` (the
-/// plot reads merge's summaries). Gone: `scan` <-> `scan::figure` (with
-/// `scan::result`), `run` <-> `run_rice` <-> `rrd` (with
-/// `run::args`, `run::summary` and the `Recorder`), the task's own (with
-/// `task::error` and `task::setup`), and scan <-> sweep (with `sweep::batch`,
-/// and `parse_deltas`, `fingerprint_of` in `sweep::grid`). Whoever breaks a
-/// cycle, or takes a module out of one, updates this list.
+/// The root crate's modules form a DAG, as the other crates' do. The
+/// cycles it had are gone: `sweep::merge` <-> `sweep::plot` (with
+/// `sweep::summary`), `scan` <-> `scan::figure` (with `scan::result`), `run`
+/// <-> `run_rice` <-> `rrd` (with `run::args`, `run::summary` and the
+/// `Recorder`), the task's own (with `task::error` and `task::setup`), and
+/// scan <-> sweep (with `sweep::batch`, and `parse_deltas`, `fingerprint_of`
+/// in `sweep::grid`). A new cycle fails here.
 #[test]
-fn root_crate_has_only_the_known_cycles() {
-    assert_cycles("src/lib.rs", &[&["sweep::merge", "sweep::plot"]]);
+fn root_crate_has_no_cycles() {
+    assert_cycles("src/lib.rs", &[]);
 }
 
 // ---- the checker on inline fixtures ------------------------------------

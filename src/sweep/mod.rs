@@ -7,6 +7,7 @@ pub mod grid;
 pub mod merge;
 mod plot;
 pub mod store;
+pub mod summary;
 pub mod teacher;
 pub mod truth;
 

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::merge::ScheduleSummary;
+use super::summary::ScheduleSummary;
 use crate::figures::{write_figure, Figure};
 
 /// Writes `cost_ratio.{png,svg}` and `failures.{png,svg}` into `dir`.

@@ -13,7 +13,7 @@ use psps_sim::rice::{RiceScene, SceneConfig, SettledScene};
 use psps_sim::robot::RobotModel;
 
 use super::error::TaskError;
-use super::setup::{absolute, file_hash, DemoSource, Overrides, TaskBase};
+use super::setup::{absolute, file_hash, scene_hash, DemoSource, Overrides, TaskBase};
 use crate::exit::bad_input;
 use crate::scene::{Located, Scene};
 
@@ -149,7 +149,7 @@ impl RiceTask {
         let provenance = Provenance {
             kind: crate::scene::RICE_SERVING.into(),
             scene_file: absolute(path),
-            scene_hash: file_hash(path, "the scene file")?,
+            scene_hash: scene_hash(path, c.extends.as_deref())?,
             demo_file: Some(absolute(&demo_file)),
             demo_given: o.demo.is_some(),
             demo_seed: None,

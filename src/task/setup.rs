@@ -208,3 +208,48 @@ pub fn file_hash(path: &Path, what: &str) -> Result<String, TaskError> {
         .map_err(|e| TaskError::Input(format!("{what} {}: {e}", path.display())))?;
     Ok(psps_oracles::provenance::fnv1a_hex(&bytes))
 }
+
+/// The scene's hash for provenance: its file's bytes, and when it
+/// `extends` a base scene (a path relative to its folder), the base's bytes
+/// after them, so that an edited base is another setup. A scene without a
+/// base hashes as [`file_hash`] does.
+pub fn scene_hash(path: &Path, extends: Option<&Path>) -> Result<String, TaskError> {
+    let read = |p: &Path, what: &str| {
+        std::fs::read(p).map_err(|e| TaskError::Input(format!("{what} {}: {e}", p.display())))
+    };
+    let mut bytes = read(path, "the scene file")?;
+    if let Some(base) = extends {
+        let base = path.parent().unwrap_or(Path::new("")).join(base);
+        bytes.extend_from_slice(b"\n# extends\n");
+        bytes.extend(read(&base, "the base scene")?);
+    }
+    Ok(psps_oracles::provenance::fnv1a_hex(&bytes))
+}
+
+#[cfg(test)]
+mod scene_hash_tests {
+    use super::*;
+
+    #[test]
+    fn an_edited_base_scene_is_another_scene_hash() {
+        let dir = std::env::temp_dir().join(format!("psps-scene-hash-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (scene, base) = (dir.join("scene.toml"), dir.join("base.toml"));
+        std::fs::write(&scene, "extends = \"base.toml\"\n").unwrap();
+        std::fs::write(&base, "kind = \"rice-serving\"\n").unwrap();
+        let before = scene_hash(&scene, Some(Path::new("base.toml"))).unwrap();
+        // without a base, the file's own hash
+        assert_eq!(
+            scene_hash(&base, None).unwrap(),
+            file_hash(&base, "x").unwrap()
+        );
+        assert_ne!(before, file_hash(&scene, "x").unwrap());
+        std::fs::write(&base, "kind = \"rice-serving\"\n# edited\n").unwrap();
+        let after = scene_hash(&scene, Some(Path::new("base.toml"))).unwrap();
+        assert_ne!(before, after, "the base's edit must change the hash");
+        std::fs::remove_file(&base).unwrap();
+        let gone = scene_hash(&scene, Some(Path::new("base.toml"))).unwrap_err();
+        assert!(gone.to_string().contains("the base scene"), "{gone}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
