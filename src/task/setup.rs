@@ -204,9 +204,14 @@ pub fn absolute(path: &Path) -> String {
 /// FNV-1a hash of a file's bytes (16 hex digits), for provenance; `what`
 /// names the file in the error.
 pub fn file_hash(path: &Path, what: &str) -> Result<String, TaskError> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| TaskError::Input(format!("{what} {}: {e}", path.display())))?;
-    Ok(psps_oracles::provenance::fnv1a_hex(&bytes))
+    Ok(psps_oracles::provenance::fnv1a_hex(&read_input(
+        path, what,
+    )?))
+}
+
+/// A file's bytes; `what` names the file in the error (the input's: exit 2).
+fn read_input(path: &Path, what: &str) -> Result<Vec<u8>, TaskError> {
+    std::fs::read(path).map_err(|e| TaskError::Input(format!("{what} {}: {e}", path.display())))
 }
 
 /// The scene's hash for provenance: its file's bytes, and when it
@@ -214,14 +219,11 @@ pub fn file_hash(path: &Path, what: &str) -> Result<String, TaskError> {
 /// after them, so that an edited base is another setup. A scene without a
 /// base hashes as [`file_hash`] does.
 pub fn scene_hash(path: &Path, extends: Option<&Path>) -> Result<String, TaskError> {
-    let read = |p: &Path, what: &str| {
-        std::fs::read(p).map_err(|e| TaskError::Input(format!("{what} {}: {e}", p.display())))
-    };
-    let mut bytes = read(path, "the scene file")?;
+    let mut bytes = read_input(path, "the scene file")?;
     if let Some(base) = extends {
         let base = path.parent().unwrap_or(Path::new("")).join(base);
         bytes.extend_from_slice(b"\n# extends\n");
-        bytes.extend(read(&base, "the base scene")?);
+        bytes.extend(read_input(&base, "the base scene")?);
     }
     Ok(psps_oracles::provenance::fnv1a_hex(&bytes))
 }
