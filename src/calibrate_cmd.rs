@@ -3,7 +3,7 @@
 //! repose of a funnel pour on a plate and the loose bulk density of a cup
 //! filled by rain and struck level. Prints measured against target with the
 //! sources; writes DIR/calibrate.json, DIR/<test>/grains.csv (x,y,z,radius
-//! in m, one row per grain) and the heap profile DIR/repose/heap.{png,svg}.
+//! in m, one row per ball: a sphere grain's, or each of a clump's 2-3) and the heap profile DIR/repose/heap.{png,svg}.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

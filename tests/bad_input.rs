@@ -277,8 +277,8 @@ fn a_broken_rice_scene_is_bad_input_everywhere() {
         "\"../assets/",
         &format!("\"{}/", repo().join("assets").display()),
     );
-    let bad = good.replace("count = 1500", "count = -3");
-    assert_ne!(bad, good, "the particle count line moved");
+    let bad = good.replace("fill_mass_g = 658.4", "count = -3");
+    assert_ne!(bad, good, "the particle mass line moved");
     let p = write(dir.path(), "broken.toml", &bad);
     let s = p.to_str().unwrap();
     for args in [

@@ -88,8 +88,16 @@ fn calibrate_writes_its_report_and_grains() {
     assert_finite(&j, "calibrate.json");
     let rp = &j["repose"];
     assert_eq!(rp["poured"], 300);
+    // one row per ball: the bundled rice is clumps of three
+    let balls: u64 = match j["shape"].as_str() {
+        Some("clump3") => 3,
+        Some("clump2") => 2,
+        Some("sphere") => 1,
+        other => panic!("shape {other:?}"),
+    };
+    assert_eq!(balls, 3, "the bundled rice");
     let heap = read_grains(&out.join("repose/grains.csv"));
-    assert_eq!(heap.len() as u64, rp["on_plate"].as_u64().unwrap());
+    assert_eq!(heap.len() as u64, balls * rp["on_plate"].as_u64().unwrap());
     assert!(heap.iter().all(|g| g[3] == j["radius_m"].as_f64().unwrap()));
     // the heap's peak is the highest grain top (the figure's target lines start there)
     let top = heap.iter().map(|g| g[2] + g[3]).fold(0.0, f64::max);
@@ -104,7 +112,7 @@ fn calibrate_writes_its_report_and_grains() {
     }
     let bulk = &j["bulk"];
     let cup = read_grains(&out.join("bulk/grains.csv"));
-    assert_eq!(cup.len() as u64, bulk["in_cup"].as_u64().unwrap());
+    assert_eq!(cup.len() as u64, balls * bulk["in_cup"].as_u64().unwrap());
     let fill = bulk["fill_fraction"].as_f64().unwrap();
     assert!(fill > 0.3 && fill < 1.0, "fill {fill}");
     let dens = bulk["bulk_density"].as_f64().unwrap();
@@ -120,23 +128,24 @@ fn calibrate_writes_its_report_and_grains() {
     // the fill, recomputed from the grains kept and the cup: a 12-sided
     // prism of apothem 35 mm and depth 60 mm
     let cup_v = 12.0 * 0.035f64.powi(2) * (std::f64::consts::PI / 12.0).tan() * 0.06;
-    let grain_v = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let grain_v = balls as f64 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     assert!(
         (fill - in_cup as f64 * grain_v / cup_v).abs() < 1e-9,
         "{fill}"
     );
-    // struck level: no grain centre above the rim (table top 0.58 + floor 0.02 + depth 0.06)
-    assert!(cup.iter().all(|g| g[2] <= 0.66 + 1e-6));
+    // struck level: no grain centre above the rim (table top 0.58 + floor 0.02 + depth 0.06);
+    // a clump's outer balls lie within two radii of its centre
+    assert!(cup.iter().all(|g| g[2] <= 0.66 + 2.0 * r + 1e-6));
     let sp = &j["spoon"];
     assert!(o.stdout.contains("spoon test"), "{}", o.stdout);
     let spoonful = read_grains(&out.join("spoon/grains.csv"));
-    assert_eq!(spoonful.len() as u64, sp["held"].as_u64().unwrap());
+    assert_eq!(spoonful.len() as u64, balls * sp["held"].as_u64().unwrap());
     let (held, level) = (
         sp["held_g"].as_f64().unwrap(),
         sp["level_g"].as_f64().unwrap(),
     );
     assert!(level > 0.0 && level < held, "level {level} g of {held} g");
-    let g_each = held / spoonful.len() as f64;
+    let g_each = held * balls as f64 / spoonful.len() as f64;
     let curve = sp["tilt_curve"].as_array().unwrap();
     assert_eq!(curve[0][1].as_f64().unwrap(), held);
     let (slide, half) = (

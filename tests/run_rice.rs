@@ -19,7 +19,7 @@ fn strip_wall(v: &mut serde_json::Value) {
 #[test]
 fn reduced_rice_run_agrees_with_the_oracle_and_repeats_bit_for_bit() {
     let d = tmp();
-    let scene = reduced_scene(d.path(), 1000);
+    let scene = reduced_scene(d.path(), 600);
     let mut summaries = Vec::new();
     for k in 0..2 {
         let out = d.path().join(format!("run{k}"));

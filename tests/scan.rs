@@ -188,18 +188,23 @@ fn bad_input_is_exit_2_naming_the_flag() {
     assert_eq!(read(&out.join("runs.jsonl")), before);
 }
 
-/// A tiny rice-serving scan (one delta, one pile: ~9 CPU-s): its target
-/// grams are those `psps eval` measures on the candidate `psps smooth` makes
-/// at that delta, bit for bit (the scan rolls out the run's candidate on the
-/// sweep's pile, not a copy), and its demo grams those of `eval` on the demo.
+/// A tiny rice-serving scan (one delta, one pile of 600 grains of the
+/// bundled rice: ~15 CPU-s): its target grams are those `psps eval`
+/// measures on the candidate `psps smooth` makes at that delta, bit for bit
+/// (the scan rolls out the run's candidate on the sweep's pile, not a copy),
+/// and its demo grams those of `eval` on the demo.
 #[test]
 fn a_rice_scan_rolls_out_the_same_candidate_as_smooth_and_eval() {
     let d = tmp();
     let out = d.path().join("scan");
+    let scene = crate::util::reduced_scene(d.path(), 600);
+    let scene = scene.to_str().unwrap();
     let o = psps(
         d.path(),
         &[
             "scan",
+            "--scene",
+            scene,
             "--deltas",
             "0.06",
             "--seeds",
@@ -228,7 +233,7 @@ fn a_rice_scan_rolls_out_the_same_candidate_as_smooth_and_eval() {
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let eval = |traj: Option<&Path>| -> f64 {
-        let mut a = vec!["eval", "--json"];
+        let mut a = vec!["eval", "--json", "--scene", scene];
         if let Some(t) = traj {
             a.extend(["--traj", t.to_str().unwrap()]);
         }

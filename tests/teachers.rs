@@ -487,7 +487,7 @@ fn check_mass_rule(
 /// `psps run --teacher TEACHER EXTRA...` on the reduced rice scene in
 /// `dir`, into `dir/<name>`.
 fn rice(dir: &Path, teacher: &str, extra: &[&str], name: &str) -> crate::util::Output {
-    let scene = crate::util::reduced_scene(dir, 1000);
+    let scene = crate::util::reduced_scene(dir, 600);
     let out = dir.join(name);
     let mut args = vec![
         "run",

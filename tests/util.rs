@@ -185,7 +185,7 @@ pub fn reduced_scene(dir: &Path, grains: usize) -> std::path::PathBuf {
     let assets = repo().join("assets");
     let text = text
         .replace("\"../assets/", &format!("\"{}/", assets.display()))
-        .replace("count = 1500", &format!("count = {grains}"));
+        .replace("fill_mass_g = 658.4", &format!("count = {grains}"));
     assert!(
         text.contains(&format!("count = {grains}")),
         "the scene's particle count line moved"

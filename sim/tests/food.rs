@@ -1,7 +1,8 @@
 //! Food presets on the bundled scene (issue 15): the grain count follows
 //! from a fill mass, so that every preset fits; scenes that extend the
-//! bundled one; grains as clumps of balls; stiffer contacts. Each test
-//! checks against numbers computed here, not against the code's output.
+//! bundled one; grains as clumps of balls (the bundled rice); stiffer
+//! contacts. Each test checks against numbers computed here, not against the
+//! code's output.
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -15,6 +16,12 @@ fn scenes() -> PathBuf {
 
 fn bundled() -> (String, PathBuf) {
     let p = scenes().join("rice-serving.toml");
+    (std::fs::read_to_string(&p).unwrap(), p)
+}
+
+/// The sphere scene (the default until 2026-12-18): it gives a count.
+fn spheres() -> (String, PathBuf) {
+    let p = scenes().join("rice-spheres.toml");
     (std::fs::read_to_string(&p).unwrap(), p)
 }
 
@@ -32,20 +39,29 @@ fn ball_g(r: f64, rho: f64) -> f64 {
 
 #[test]
 fn a_fill_mass_gives_the_bundled_count_and_another_food_keeps_the_mass() {
-    let (text, p) = bundled();
+    // the bundled scene pours 658.4 g of rice clumps (three 3.12 mm balls each): 1500 of them
+    let (_, b) = bundled();
+    let clumps = SceneConfig::from_file(&b).unwrap();
+    let clump_g = 3.0 * ball_g(0.00312, 1150.0);
+    assert_eq!(clumps.particles.fill_mass_g, Some(658.4));
+    assert_eq!(clumps.particles.count, (658.4 / clump_g).round() as usize);
+    assert_eq!(clumps.particles.count, 1500);
+    assert_eq!(clumps.food().shape, GrainShape::Clump3);
+    // the sphere scene gives its count
+    let (text, p) = spheres();
     let cfg = SceneConfig::from_toml_str(&text, &p).unwrap();
     assert_eq!(
         (cfg.particles.count, cfg.particles.fill_mass_g),
         (1500, None)
     );
     let rice_g = ball_g(0.0045, 1150.0);
-    // the bundled 1500 grains as a mass: the same count, exactly
+    // its 1500 grains as a mass: the same count, exactly
     let by_mass = text.replacen("count = 1500", "fill_mass_g = 658.4", 1);
     assert_ne!(by_mass, text);
     let m = SceneConfig::from_toml_str(&by_mass, &p).unwrap();
     assert_eq!(m.particles.count, 1500);
     assert!((1500.0 * rice_g - 658.4).abs() < 0.5 * rice_g);
-    // candy on the bundled scene: 1500 candies do not fit, the same mass does
+    // candy on the sphere scene: 1500 candies do not fit, the same mass does
     let candy_g = ball_g(0.005, 1300.0);
     let mut c = cfg.clone();
     c.set_food("candy");
@@ -81,23 +97,10 @@ fn a_fill_mass_gives_the_bundled_count_and_another_food_keeps_the_mass() {
 fn an_extending_scene_lays_its_keys_over_the_bundled_one() {
     let (text, p) = bundled();
     let base = SceneConfig::from_toml_str(&text, &p).unwrap();
-    let clump = SceneConfig::from_file(&scenes().join("rice-clump.toml")).unwrap();
-    assert_eq!(clump.food, "rice-clump");
-    let f = clump.food();
-    assert_eq!((f.shape, f.angular_damping), (GrainShape::Clump3, 0.0));
-    // three balls of 3.12 mm hold the volume of one 4.5 mm sphere: 1500 of them in 658.4 g
-    let clump_g = 3.0 * ball_g(0.00312, 1150.0);
-    assert_eq!(clump.particles.count, (658.4 / clump_g).round() as usize);
-    assert_eq!(clump.particles.count, 1500);
-    assert!(clump.food_presets.contains_key("candy") && clump.food_presets.contains_key("rice"));
-    assert_eq!(
-        clump.urdf, base.urdf,
-        "the base's paths, from the same folder"
-    );
     for (file, check) in [
         ("convergence/rate-240.toml", "rate"),
-        ("convergence/radius-3.5.toml", "radius"),
-        ("convergence/friction-0.72.toml", "friction"),
+        ("convergence/radius-2.5.toml", "radius"),
+        ("convergence/friction-0.296.toml", "friction"),
     ] {
         let c = SceneConfig::from_file(&scenes().join(file)).unwrap();
         // the base's paths seen from the subfolder
@@ -105,19 +108,24 @@ fn an_extending_scene_lays_its_keys_over_the_bundled_one() {
         match check {
             "rate" => assert_eq!(c.physics.rate_hz, 240.0),
             "radius" => {
-                assert_eq!(c.food().radius, 0.0035);
+                assert_eq!(c.food().radius, 0.0025);
+                assert_eq!(c.food().shape, GrainShape::Clump3, "the base's shape");
                 assert_eq!(
                     c.particles.count,
-                    (658.4 / ball_g(0.0035, 1150.0)).round() as usize
+                    (658.4 / (3.0 * ball_g(0.0025, 1150.0))).round() as usize
                 );
-                assert_eq!(c.particles.count, 3188, "the issue's 3188 grains");
+                assert_eq!(c.particles.count, 2916);
             }
-            _ => assert_eq!(c.food().friction, 0.72),
+            _ => assert_eq!(c.food().friction, 0.296),
         }
         // everything else as in the base
         assert_eq!(c.table.top_z, base.table.top_z);
         assert_eq!(c.food().density, base.food().density);
         assert_eq!(c.spoon.bowl_length, base.spoon.bowl_length);
+        assert_eq!(
+            c.physics.contact_natural_frequency,
+            base.physics.contact_natural_frequency
+        );
         let scene = RiceScene::from_file(&scenes().join(file)).expect("URDF and demo resolve");
         assert!(scene.demo().is_some());
     }
@@ -136,8 +144,7 @@ fn an_extending_scene_lays_its_keys_over_the_bundled_one() {
 
 #[test]
 fn clumps_and_stiff_contacts_are_refused_where_they_cannot_work() {
-    let clump = std::fs::read_to_string(scenes().join("rice-clump.toml")).unwrap();
-    let at = scenes().join("rice-clump.toml");
+    let (clump, at) = bundled();
     let with = |from: &str, to: &str| {
         let t = clump.replacen(from, to, 1);
         assert_ne!(t, clump, "{from}");
@@ -147,11 +154,8 @@ fn clumps_and_stiff_contacts_are_refused_where_they_cannot_work() {
         "angular_damping = 0.0\n",
         "angular_damping = 0.0\nrolling_friction = 0.3\n",
     );
-    assert!(
-        e.contains("food_presets.rice-clump.rolling_friction"),
-        "{e}"
-    );
-    let e = with("[particles]", "[freeze]\nenabled = true\n\n[particles]");
+    assert!(e.contains("food_presets.rice.rolling_friction"), "{e}");
+    let e = with("enabled = false", "enabled = true");
     assert!(e.contains("field `freeze.enabled`"), "{e}");
     let e = with("shape = \"clump3\"", "shape = \"clump7\"");
     assert!(e.contains("clump7") && e.contains("shape"), "{e}");
@@ -175,7 +179,7 @@ fn clumps_and_stiff_contacts_are_refused_where_they_cannot_work() {
 /// closer than a ball's diameter less the contacts' overlap), same bits.
 #[test]
 fn a_clump_pile_settles_in_the_container_same_bits() {
-    let at = scenes().join("rice-clump.toml");
+    let (_, at) = bundled();
     let mut cfg = SceneConfig::from_file(&at).unwrap();
     cfg.particles.fill_mass_g = None;
     cfg.particles.count = 300;
@@ -246,14 +250,14 @@ fn every_preset_pours_and_serves_the_demo_on_the_bundled_scene() {
     }
 }
 
-/// The rice-clump scene (scenes/rice-clump.toml: clumps of three, 120 Hz
+/// The bundled rice (clumps of three 3.12 mm balls, friction 0.37, 120 Hz
 /// contacts) keeps its calibration: a 1000-clump funnel pour heaps inside
-/// the dry-rice band of 30-40 deg (measured 36.9); the full 3000-clump pour
-/// of `psps calibrate` measured 36.1.
+/// the dry-rice band of 30-40 deg; the full 3000-clump pour is `psps
+/// calibrate --food rice` (README).
 #[test]
-fn the_rice_clump_preset_heaps_inside_the_dry_rice_band() {
+fn the_bundled_rice_heaps_inside_the_dry_rice_band() {
     use psps_sim::rice::calibrate::{angle_of_repose, repose_target, ReposeOptions};
-    let at = scenes().join("rice-clump.toml");
+    let (_, at) = bundled();
     let scene = RiceScene::spoon_only(SceneConfig::from_file(&at).unwrap(), &at).unwrap();
     let food = scene.config().food().clone();
     assert_eq!(
@@ -267,10 +271,10 @@ fn the_rice_clump_preset_heaps_inside_the_dry_rice_band() {
     };
     let a = angle_of_repose(&scene, &food, &opts);
     eprintln!(
-        "rice-clump, 1000 clumps: {:?} deg (cone {:.1}), {} on the plate, {:.1} s wall",
+        "rice, 1000 clumps: {:?} deg (cone {:.1}), {} on the plate, {:.1} s wall",
         a.angle_deg, a.cone_angle_deg, a.on_plate, a.wall_time_s
     );
-    let band = repose_target("rice-clump").expect("the dry-rice band");
+    let band = repose_target("rice").expect("the dry-rice band");
     let angle = a.angle_deg.expect("a heap forms");
     assert!(band.contains(angle), "{angle} deg outside {band:?}");
     assert!(

@@ -9,7 +9,8 @@ use psps_sim::rice::{
 };
 
 fn scene_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml")
+    // spheres: the rolling-resistance law is for balls (a clump resists rolling by its shape)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-spheres.toml")
 }
 
 #[derive(Default)]

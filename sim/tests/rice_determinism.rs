@@ -40,6 +40,9 @@ fn same_seed_same_bits_across_runs_and_threads() {
     let path = scene_path();
     let mut cfg = SceneConfig::from_file(&path).unwrap();
     cfg.settle.cap_time = 1.5;
+    // the bundled rice (clumps, a rain pile), fewer of them: 700 keep the test under a minute
+    cfg.particles.fill_mass_g = None;
+    cfg.particles.count = 700;
     let scene = RiceScene::spoon_only(cfg, &path).unwrap();
     let s1 = scene.settle(11);
     let s2 = scene.settle(11);

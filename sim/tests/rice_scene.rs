@@ -25,10 +25,11 @@ fn shipped_scene_parses_with_at_least_1500_grains() {
     assert!(cfg.food_presets.contains_key("rice") && cfg.food_presets.contains_key("candy"));
 }
 
-/// The pile's mass, for whichever preset the shipped scene selects, against the count, radius and
-/// density read from the raw TOML (not through `SceneConfig`): spheres of `4/3 pi r^3 rho`.
+/// The pile's mass, for whichever preset the shipped scene selects, against the fill mass, shape,
+/// radius and density read from the raw TOML (not through `SceneConfig`): grains of 1, 2 or 3
+/// balls of `4/3 pi r^3 rho`, as many as the nearest whole number to the fill mass.
 #[test]
-fn shipped_scene_mass_is_count_times_sphere_mass() {
+fn shipped_scene_mass_is_count_times_grain_mass() {
     let cfg = SceneConfig::from_file(&scene_path()).unwrap();
     let raw: toml::Table = text().parse().unwrap();
     let food = raw["food"].as_str().unwrap();
@@ -39,8 +40,18 @@ fn shipped_scene_mass_is_count_times_sphere_mass() {
             .unwrap()
     };
     let (r, rho) = (num(&preset["radius"]), num(&preset["density"]));
-    let count = raw["particles"]["count"].as_integer().unwrap() as f64;
-    let grain_g = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * rho * 1000.0;
+    let balls = match preset.get("shape").and_then(|v| v.as_str()) {
+        None | Some("sphere") => 1.0,
+        Some("clump2") => 2.0,
+        Some("clump3") => 3.0,
+        Some(other) => panic!("shape {other}"),
+    };
+    let grain_g = balls * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * rho * 1000.0;
+    let count = match raw["particles"].get("count") {
+        Some(c) => c.as_integer().unwrap() as f64,
+        None => (num(&raw["particles"]["fill_mass_g"]) / grain_g).round(),
+    };
+    assert_eq!(cfg.particles.count as f64, count);
     let expected = count * grain_g;
     assert!(
         (cfg.total_mass_g() - expected).abs() <= 1e-9 * expected,
@@ -58,7 +69,8 @@ fn unknown_field_is_named() {
 
 #[test]
 fn too_many_grains_name_the_count_field() {
-    let t = text().replace("count = 1500", "count = 150000");
+    let t = text().replace("fill_mass_g = 658.4", "count = 150000");
+    assert_ne!(t, text());
     let e = parse(&t).unwrap_err();
     match &e {
         SceneError::Invalid { field, file, .. } => {
@@ -71,7 +83,8 @@ fn too_many_grains_name_the_count_field() {
 
 #[test]
 fn grains_wider_than_the_container_name_the_radius() {
-    let t = text().replace("radius = 0.0045", "radius = 0.05");
+    let t = text().replace("radius = 0.00312", "radius = 0.05");
+    assert_ne!(t, text());
     let e = parse(&t).unwrap_err();
     match &e {
         SceneError::Invalid { field, .. } => assert_eq!(field, "food_presets.rice.radius"),

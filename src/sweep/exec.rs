@@ -102,6 +102,7 @@ pub fn outcome_row(o: &SearchOutcome, final_mass_g: Option<f64>) -> RunOutcome {
         queries_to_first_failure: successes.iter().position(|s| !*s).map(|i| i + 1),
         successes,
         final_mass_g,
+        demo_mass_g: None,
         error: None,
         true_success: None,
         budget_misses: o
@@ -241,7 +242,7 @@ fn rice_run(
 ) -> Result<RunOutcome, String> {
     let demo = task.demo();
     let mut oracle = task.oracle().map_err(|e| e.to_string())?;
-    oracle
+    let demo_g = oracle
         .demo_mass_g(task.perturb_seed())
         .map_err(|e| e.to_string())?;
     let mut schedule = schedule_for(spec, delta0, demo, cfg)?;
@@ -253,6 +254,7 @@ fn rice_run(
         .or_else(|| oracle.attempts().first().map(|a| a.summary.target_mass_g));
     Ok(RunOutcome {
         true_success: truly,
+        demo_mass_g: Some(demo_g),
         ..outcome_row(&outcome, mass)
     })
 }

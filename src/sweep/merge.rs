@@ -263,6 +263,7 @@ pub fn summarize(rows: &[RunRow]) -> Vec<ScheduleSummary> {
                 .filter_map(|r| r.result.queries_to_first_failure.map(|q| q as f64))
                 .collect();
             let masses: Vec<f64> = ok.iter().filter_map(|r| r.result.final_mass_g).collect();
+            let demo_g: Vec<f64> = ok.iter().filter_map(|r| r.result.demo_mass_g).collect();
             ScheduleSummary {
                 label: format!("S{}", i + 1),
                 key,
@@ -279,6 +280,7 @@ pub fn summarize(rows: &[RunRow]) -> Vec<ScheduleSummary> {
                 no_failure_runs: ok.iter().filter(|r| r.result.bracket_hi.is_none()).count(),
                 first_failure_mean: mean(&firsts),
                 final_mass_g_mean: mean(&masses),
+                demo_mass_g_mean: mean(&demo_g),
                 scores: None,
             }
         })
@@ -294,7 +296,7 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
          bracket_width_mean,no_failure_runs,first_failure_mean,final_mass_g_mean,threshold,teacher,\
          delta_star,scored,delta_error_mean,delta_error_lo,delta_error_hi,abs_error_mean,unsafe_rate,\
          true_success_rate,true_success_lo,true_success_hi,contained_runs,queries_to_contain_mean,\
-         pile_scored,pile_delta_error_mean,pile_unsafe_rate\n",
+         pile_scored,pile_delta_error_mean,pile_unsafe_rate,demo_mass_g_mean\n",
     );
     for x in summaries {
         let p = &x.params;
@@ -322,7 +324,7 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
             },
         );
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             x.label,
             csv_field(&p.scene),
             p.schedule,
@@ -349,6 +351,7 @@ pub fn summary_csv(summaries: &[ScheduleSummary]) -> String {
             opt(p.threshold),
             csv_field(p.teacher.as_deref().unwrap_or("oracle")),
             scores,
+            opt(x.demo_mass_g_mean),
         );
     }
     s
@@ -425,6 +428,7 @@ mod tests {
                 failures: usize::from(hi.is_some()),
                 queries_to_first_failure: hi.map(|_| 2),
                 final_mass_g: None,
+                demo_mass_g: None,
                 error: None,
             },
         }

@@ -69,6 +69,10 @@ pub struct RunOutcome {
     pub queries_to_first_failure: Option<usize>,
     /// Mass delivered by the returned trajectory (g), rice-serving only.
     pub final_mass_g: Option<f64>,
+    /// Mass the demonstration delivered on the run's pile (g), rice-serving
+    /// only (the threshold is a fraction of it); absent from older rows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demo_mass_g: Option<f64>,
     /// Set when the run could not complete; the other fields are then empty.
     pub error: Option<String>,
     /// 1-based queries whose candidate missed the smoother's budget
@@ -111,6 +115,7 @@ impl RunOutcome {
             failures: 0,
             queries_to_first_failure: None,
             final_mass_g: None,
+            demo_mass_g: None,
             error: Some(error),
             budget_misses: Vec::new(),
             true_success: None,

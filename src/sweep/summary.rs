@@ -37,6 +37,9 @@ pub struct ScheduleSummary {
     pub first_failure_mean: Option<f64>,
     /// Mean delivered mass of the returned trajectory (g), rice-serving.
     pub final_mass_g_mean: Option<f64>,
+    /// Mean of the demonstration's delivered mass over the runs that
+    /// recorded it (g; rice-serving).
+    pub demo_mass_g_mean: Option<f64>,
     /// The runs scored against their setup's delta* (`None`: the folders
     /// hold no truth for this setup; see [`super::truth`]).
     pub scores: Option<GroupScores>,

@@ -358,8 +358,11 @@ fn ball_rows(grains: &Grains, w: &PhysicsWorld, i: usize, r: f64) -> Vec<GrainRo
 }
 
 /// The heap's surface profile (the highest grain top per radial bin of one
-/// radius) and a least-squares line through the bins between 20% and 80%
-/// of the heap's height above the base layer (tops at 2 r).
+/// radius) and a least-squares line through the bins outside the peak (the
+/// highest bin) between 20% and 80% of the heap's height above the base
+/// layer (tops at 2 r). Bins inside the peak are left out: a dip at the
+/// funnel's axis lies in the same height range and would drag the slope
+/// down (a 3000-clump pour read 22.6 deg with them, 34.1 without).
 fn flank(rows: &[GrainRow], r: f64, plate_r: f64) -> (Vec<(f64, f64)>, Option<Fit>) {
     let nb = (plate_r / r).ceil() as usize + 1;
     let mut top = vec![f64::NEG_INFINITY; nb];
@@ -376,7 +379,10 @@ fn flank(rows: &[GrainRow], r: f64, plate_r: f64) -> (Vec<(f64, f64)>, Option<Fi
         .collect();
     let base = 2.0 * r;
     let h_max = profile.iter().map(|b| b.1).fold(base, f64::max) - base;
-    let pts: Vec<(f64, f64)> = profile
+    let peak = (0..profile.len())
+        .max_by(|&i, &j| profile[i].1.total_cmp(&profile[j].1).then(j.cmp(&i)))
+        .unwrap_or(0);
+    let pts: Vec<(f64, f64)> = profile[peak..]
         .iter()
         .copied()
         .filter(|(_, h)| *h - base >= 0.2 * h_max && *h - base <= 0.8 * h_max)
@@ -428,7 +434,7 @@ pub struct Bulk {
     pub wall_time_s: f64,
     /// Whether the pour came to rest before its cap.
     pub settled: bool,
-    /// The grains kept (struck level).
+    /// The grains kept (struck level), one row per ball.
     #[serde(skip)]
     pub grains: Vec<GrainRow>,
 }
@@ -454,20 +460,26 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
     cfg.particles.pour = Pour::Rain;
     let filled = RiceScene::spoon_only(cfg, scene.file())?;
     let settled = filled.settle(seed);
-    let kept: Vec<GrainRow> = settled
-        .grain_positions()
-        .into_iter()
-        .filter(|p| src.contains(&Point3::new(p[0], p[1], p[2]), 0.0))
-        .map(|p| [p[0], p[1], p[2], r])
+    // the grains whose centre stays in the cup, one row per ball
+    let (w, grains) = settled.restore();
+    let in_cup: Vec<usize> = (0..grains.len())
+        .filter(|i| !grains.lost[*i])
+        .filter(|i| {
+            let p = convert::to_arr(grains.position(&w, *i));
+            src.contains(&Point3::new(p[0], p[1], p[2]), 0.0)
+        })
         .collect();
-    let fill = kept.len() as f64 * grain_v / cup_v;
+    let kept: Vec<GrainRow> = (in_cup.iter())
+        .flat_map(|i| ball_rows(&grains, &w, *i, r))
+        .collect();
+    let fill = in_cup.len() as f64 * grain_v / cup_v;
     let density = scene.config().food().density;
     let poured = settled.report.particles;
     Ok(Bulk {
-        struck_off: poured - kept.len(),
-        overflowed: kept.len() < poured,
+        struck_off: poured - in_cup.len(),
+        overflowed: in_cup.len() < poured,
         core_fill_fraction: settled.report.fill_fraction,
-        in_cup: kept.len(),
+        in_cup: in_cup.len(),
         fill_fraction: fill,
         bulk_density: fill * density,
         poured,
@@ -704,4 +716,45 @@ pub fn spoon_test(scene: &RiceScene, food: &FoodConfig, opts: &SpoonOptions) -> 
 
 fn nalgebra_vec(a: [f64; 3]) -> rapier3d::na::Vector3<f64> {
     rapier3d::na::Vector3::new(a[0], a[1], a[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A heap of one grain per radial bin: a 35 deg cone with a dip at the
+    /// funnel's axis (the first bins at 40-55% of the height, inside the
+    /// fitted height range), as a full clump pour leaves it.
+    fn cone_with_a_dip(r: f64) -> Vec<GrainRow> {
+        let slope = 35f64.to_radians().tan();
+        let (base, h) = (2.0 * r, 40.0 * r);
+        (0..70)
+            .filter_map(|k| {
+                let rho = (k as f64 + 0.5) * r;
+                let mut top = base + h - slope * rho;
+                if k < 4 {
+                    top = base + (0.4 + 0.05 * k as f64) * h;
+                }
+                (top > base).then_some([rho, 0.0, top - r, r])
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_flank_fit_leaves_out_a_dip_inside_the_peak() {
+        let r = 0.003;
+        let rows = cone_with_a_dip(r);
+        let (profile, fit) = flank(&rows, r, 80.0 * r);
+        let fit = fit.expect("a fit");
+        let deg = (-fit.b).atan().to_degrees();
+        assert!((deg - 35.0).abs() < 0.01, "fitted {deg} deg, want 35");
+        // the peak is the 5th bin: every fitted bin lies beyond it
+        let peak_x = (4.0 + 0.5) * r;
+        assert!(fit.from > peak_x, "fit from {} m", fit.from);
+        // the dip is in the profile and in the fitted height range: the old
+        // fit (every bin in range) would have taken it in
+        let h_max = profile.iter().map(|b| b.1).fold(0.0, f64::max) - 2.0 * r;
+        let in_range = |h: f64| (0.2 * h_max..=0.8 * h_max).contains(&(h - 2.0 * r));
+        assert!(profile[..4].iter().all(|b| in_range(b.1)));
+    }
 }

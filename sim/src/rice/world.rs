@@ -585,6 +585,10 @@ mod tests {
     fn contact_softness_fields_reach_rapier() {
         let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml");
         let mut cfg = SceneConfig::from_file(&p).unwrap();
+        // the bundled scene sets 120 Hz: without the fields, rapier's defaults
+        assert_eq!(cfg.physics.contact_natural_frequency, Some(120.0));
+        cfg.physics.contact_natural_frequency = None;
+        cfg.physics.contact_damping_ratio = None;
         let plain = RiceScene::spoon_only(cfg.clone(), &p).unwrap().new_world();
         let ip = IntegrationParameters::default();
         assert_eq!(
