@@ -210,7 +210,7 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
     std::fs::create_dir_all(out.join("repose"))
         .map_err(|e| internal(format!("creating {}", out.display()), e))?;
     println!(
-        "psps calibrate: food {:?} of {} at {} Hz, {} solver iterations, contacts {}: {:?} of r {} mm, friction {}, angular damping {}, rolling friction {}",
+        "psps calibrate: food {:?} of {} at {} Hz, {} solver iterations, contacts {}: {} of r {} mm, friction {}, angular damping {}, rolling friction {}",
         args.food,
         loc.path.display(),
         cfg.physics.rate_hz,
@@ -223,7 +223,10 @@ pub fn execute(args: &CalibrateArgs) -> Result<u8> {
                 z.map_or("10".into(), |z| z.to_string())
             ),
         },
-        food.shape,
+        match food.shape.balls() {
+            1 => "spheres".to_string(),
+            n => format!("clumps of {n} balls"),
+        },
         food.radius * 1e3,
         food.friction,
         food.angular_damping,

@@ -59,3 +59,15 @@ def demo_2d_path():
 @pytest.fixture(scope="session")
 def demo_rice_path():
     return ROOT / "assets" / "demos" / "rice-serving.csv"
+
+
+@pytest.fixture(scope="session")
+def small_rice_scene(tmp_path_factory):
+    """The bundled rice-serving scene with 600 grains instead of its 658.4 g (1500), its paths made
+    absolute: the same rice, a shallower pile, a few times cheaper to roll out."""
+    text = (ROOT / "scenes" / "rice-serving.toml").read_text()
+    small = text.replace('"../assets/', f'"{ROOT / "assets"}/').replace("fill_mass_g = 658.4", "count = 600")
+    assert "count = 600" in small, "the scene's fill mass line moved"
+    path = tmp_path_factory.mktemp("scenes") / "rice-small.toml"
+    path.write_text(small)
+    return path

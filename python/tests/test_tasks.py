@@ -57,7 +57,9 @@ def test_rollout_is_deterministic_and_judge_agrees(rice):
     assert a["valid"] and a["target_mass_g"] > 5.0
     for k in ("target_mass_g", "spoon_mass_g", "source_mass_g", "spilled_mass_g", "lost_particles", "sim_time_s"):
         assert a[k] == b[k], k
-    assert np.array_equal(a["final_positions"], b["final_positions"])
+    # a lost grain (this rollout loses one) has no position: NaN in both
+    assert np.array_equal(a["final_positions"], b["final_positions"], equal_nan=True)
+    assert np.isnan(a["final_positions"]).any(axis=1).sum() == a["lost_particles"]
     assert a["final_positions"].dtype == np.float32 and a["final_positions"].shape[1] == 3
     for k, v in a["series"].items():
         assert np.array_equal(v, b["series"][k]), k

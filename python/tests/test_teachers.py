@@ -111,12 +111,12 @@ def test_majority_asks_each_delta_until_two_answers_agree(psps, two_d, tmp_path)
         pb.search(two_d, schedule="bisect")
 
 
-def test_noisy_on_rice_serving_with_trials_gives_the_cli_verdicts(psps, tmp_path):
+def test_noisy_on_rice_serving_with_trials_gives_the_cli_verdicts(psps, tmp_path, small_rice_scene):
     cli = cli_summary(
-        psps, tmp_path, "noisy", "--teacher", "noisy:sigma=0.1", "--trials", "2", "--iterations",
-        "2", "--seed", "3", "--skip-precheck", "--rerun", "off",
+        psps, tmp_path, "noisy", "--scene", small_rice_scene, "--teacher", "noisy:sigma=0.1",
+        "--trials", "2", "--iterations", "2", "--seed", "3", "--skip-precheck", "--rerun", "off",
     )
-    rice = pb.RiceServing(seed=3)
+    rice = pb.RiceServing(scene=str(small_rice_scene), seed=3)
     t = pb.Teacher(rice, "noisy:sigma=0.1", trials=2)
     assert t.seed == 3, "the task's seed, as psps run --seed"
     r = pb.search(t, iterations=2)

@@ -202,9 +202,12 @@ fn main() {
     if let Some(v) = arg("--margin") {
         cfg.freeze.robot_margin = v.parse().unwrap();
     }
+    let spheres = cfg.food().shape == psps_sim::rice::config::GrainShape::Sphere;
     let freezes: Vec<bool> = match arg("--freeze") {
         Some(v) => vec![v == "on"],
-        None => vec![false, true],
+        None if spheres => vec![false, true],
+        // freezing works on spheres only
+        None => vec![false],
     };
     let full = RiceScene::from_config(cfg.clone(), &scene_path);
     let scene = match &full {
@@ -337,12 +340,17 @@ fn bias_check(scene_path: &Path, cfg: &SceneConfig, seeds: u64) {
         reference.physics.solver_iterations = 4;
         let mut slow = cfg.clone();
         slow.physics.rate_hz = 60.0;
-        vec![
+        let mut v = vec![
             ("default", base.clone(), false),
             ("freeze", base, true),
             ("60Hz", slow, false),
             ("240Hz/4it", reference, false),
-        ]
+        ];
+        // freezing works on spheres only
+        if cfg.food().shape != psps_sim::rice::config::GrainShape::Sphere {
+            v.retain(|x| !x.2);
+        }
+        v
     };
     println!("bias check over {seeds} pile seeds (spoon path; demo too when the robot loads):");
     for (name, c, freeze) in variants {

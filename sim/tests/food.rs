@@ -283,3 +283,37 @@ fn the_bundled_rice_heaps_inside_the_dry_rice_band() {
         a.on_plate
     );
 }
+
+/// The bundled rice's pile is a random loose packing: poured by rain, its
+/// core (away from the walls, floor and surface) fills 0.555-0.60 of the
+/// volume (measured 0.577 on pile seed 0); and the bulk test of `psps
+/// calibrate` (a cup rained full and struck level) lands in the same band.
+#[test]
+fn the_bundled_rice_packs_as_a_random_loose_pile() {
+    use psps_sim::rice::calibrate::{loose_bulk_density, loose_fill_target};
+    use psps_sim::rice::config::Pour;
+    let (_, at) = bundled();
+    let cfg = SceneConfig::from_file(&at).unwrap();
+    assert_eq!(cfg.particles.pour, Pour::Rain);
+    let scene = RiceScene::spoon_only(cfg, &at).unwrap();
+    let band = loose_fill_target();
+    let pile = scene.settle(0);
+    let fill = pile.report.fill_fraction.expect("a core fill");
+    eprintln!("the scene's pile: {:?}", pile.report);
+    assert!(pile.report.settled, "{:?}", pile.report);
+    assert!(band.contains(fill), "pile fill {fill} outside {band:?}");
+    let bulk = loose_bulk_density(&scene, 0).unwrap();
+    eprintln!(
+        "bulk: fill {:.3} (core {:?}), {} of {} kept, {:.1} s",
+        bulk.fill_fraction, bulk.core_fill_fraction, bulk.in_cup, bulk.poured, bulk.wall_time_s
+    );
+    assert!(
+        bulk.overflowed,
+        "the cup overflowed: the fill is not a bound"
+    );
+    assert!(
+        band.contains(bulk.fill_fraction),
+        "bulk fill {} outside {band:?}",
+        bulk.fill_fraction
+    );
+}

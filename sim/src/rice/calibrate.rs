@@ -40,7 +40,7 @@ impl Target {
 /// no measurement is known to us.
 pub fn repose_target(food_name: &str) -> Option<Target> {
     match food_name {
-        "rice" | "rice-clump" => Some(Target {
+        "rice" => Some(Target {
             lo: 30.0,
             hi: 40.0,
             source: "US long-grain rough rice, 12-21% moisture: emptying 32.7-39.7 deg, piling 29.6-36.9 deg (Applied Engineering in Agriculture, doi 10.13031/aea.13156)",

@@ -34,7 +34,8 @@ pub struct RolloutOptions {
     pub perturb_seed: Option<u64>,
     /// Record sampling rate (Hz); `None`: the scene's.
     pub record_rate_hz: Option<f64>,
-    /// Override the scene's freeze setting (for bias checks).
+    /// Override the scene's freeze setting (for bias checks; spheres only:
+    /// ignored for clumps).
     pub freeze: Option<bool>,
     /// Whether to settle after the trajectory (the final masses need it).
     pub settle: bool,
@@ -832,7 +833,9 @@ fn run(
 ) -> Result<RolloutRecord, RolloutError> {
     let wall0 = Instant::now();
     let cfg = settled.scene().config();
-    let freeze_on = opts.freeze.unwrap_or(cfg.freeze.enabled);
+    // freezing works on spheres only (the scene refuses it for clumps)
+    let freeze_on = opts.freeze.unwrap_or(cfg.freeze.enabled)
+        && cfg.food().shape == super::config::GrainShape::Sphere;
     let (w, grains) = restore(settled, opts, freeze_on);
     let restore_s = wall0.elapsed().as_secs_f64();
     let mut r = Run::set_up(settled, w, grains, driver, opts, freeze_on)?;
