@@ -44,7 +44,8 @@ def main(out):
     print("| setup | demo delivers, seeds " + " / ".join(str(s) for s in sorted(base)) +
           " (g) | mean | vs bundled | learned bracket (rad), per seed | learned delta vs bundled, same seed (final steps) |")
     print("|---|---|---|---|---|---|")
-    worst_steps, worst_grams = 0.0, 0.0
+    worst_steps = 0.0
+    by_axis = OrderedDict()  # the file name before its first '-': radius, rate, friction
     for name in order:
         runs = setups[name]
         seeds = sorted(runs)
@@ -62,14 +63,18 @@ def main(out):
                 step = hi - r["bracket_lo"]
                 steps.append(abs((r["best_delta"] or 0.0) - (b["best_delta"] or 0.0)) / step)
         worst_steps = max([worst_steps] + steps)
-        worst_grams = max(worst_grams, abs(rel))
+        if name != order[0]:
+            axis = name.rsplit("/", 1)[-1].split("-", 1)[0]
+            by_axis[axis] = max(by_axis.get(axis, 0.0), abs(rel))
         label = "bundled" if name == order[0] else name
         print(f"| {label} | " + " / ".join(f"{g:.2f}" for g in grams) +
               f" | {mean:.2f} | {'-' if name == order[0] else f'{100 * rel:+.0f}%'} | " +
               " ".join(brackets) + " | " + " / ".join(f"{x:.0f}" for x in steps) + " |")
     print()
-    print(f"largest move of the learned delta: {worst_steps:.0f} final bisection steps "
-          f"(goal: at most 1); largest change of the demo's mean grams: {100 * worst_grams:.0f}% (goal: 15%)")
+    print(f"largest move of the learned delta from the bundled setup's on the same pile: {worst_steps:.0f} "
+          "final bisection steps (goal: at most 1)")
+    print("largest change of the demo's mean grams: " +
+          ", ".join(f"{axis} {100 * g:.0f}%" for axis, g in by_axis.items()) + " (goal: 15% across grain sizes)")
     return 0
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The outer flank of a `psps calibrate` heap, from its calibrate.json.
 
-psps calibrate fits its flank to every profile bin between 20% and 80% of the heap's height;
+psps calibrate (before 2026-12-18) fitted its flank to every profile bin between 20% and 80% of the heap's height;
 a dip at the funnel's axis (inside the peak) falls in that height range too and drags the
 slope down (the full 3000-clump rice-clump pour: 22.6 deg). This refits the same least-squares
 line to the bins outside the peak only.

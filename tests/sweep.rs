@@ -1,5 +1,5 @@
-//! `psps sweep` and `psps merge` on the 2D task: deterministic rows whatever
-//! `--jobs`, resumable after a kill at any moment (no finished run lost or
+//! `psps sweep` and `psps merge` on the 2D task (and one rice-serving row):
+//! deterministic rows whatever `--jobs`, resumable after a kill at any moment (no finished run lost or
 //! duplicated, a half-written last line repaired), shards that are disjoint
 //! and cover the grid, sharded-then-merged equal to whole, bad input refused
 //! without touching what is written.
@@ -10,6 +10,19 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::util::{assert_bad_input, psps, tmp, write};
+
+/// `psps merge FROM --out OUT` in `cwd`.
+fn merge_one(cwd: &Path, from: &Path, out: &Path) -> crate::util::Output {
+    psps(
+        cwd,
+        &[
+            "merge",
+            from.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    )
+}
 
 /// The rows of a runs.jsonl, by id (and a check that no id repeats).
 fn rows(dir: &Path) -> BTreeMap<String, String> {
@@ -177,15 +190,7 @@ fn shards_are_disjoint_cover_the_grid_and_merge_like_the_whole() {
     assert_eq!(union, rows(&whole), "the shards' union is the whole grid");
 
     let m1 = d.path().join("m-whole");
-    let o = psps(
-        d.path(),
-        &[
-            "merge",
-            whole.to_str().unwrap(),
-            "--out",
-            m1.to_str().unwrap(),
-        ],
-    );
+    let o = merge_one(d.path(), &whole, &m1);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let m2 = d.path().join("m-shards");
     let mut args = vec!["merge"];
@@ -543,4 +548,54 @@ fn the_rice_schedules_grid_lists_192_runs() {
     assert!(lines
         .iter()
         .any(|l| l.contains("teacher=fitted:scenes/sweeps/example-person.jsonl")));
+}
+
+/// A rice-serving sweep row records the demo's grams on its pile
+/// (`demo_mass_g`): on seed 0 those of `psps eval` of the demo on the same
+/// scene, bit for bit; `psps merge` reports their mean (`demo_mass_g_mean`).
+#[test]
+fn a_rice_sweep_records_the_demos_grams() {
+    let d = tmp();
+    let scene = crate::util::reduced_scene(d.path(), 600);
+    let scene = scene.to_str().unwrap();
+    let out = d.path().join("sw");
+    let o = psps(
+        d.path(),
+        &[
+            "sweep",
+            "--scene",
+            scene,
+            "--iterations",
+            "1",
+            "--seeds",
+            "0..1",
+            "--jobs",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let text = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+    let row: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let demo_g = row["result"]["demo_mass_g"].as_f64().expect("demo_mass_g");
+    let o = psps(d.path(), &["eval", "--scene", scene, "--json"]);
+    assert!(o.code == 0 || o.code == 1, "{}", o.stderr);
+    let eval: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    assert_eq!(eval["target_mass_g"].as_f64().unwrap(), demo_g);
+    let merged = d.path().join("merged");
+    let o = merge_one(d.path(), &out, &merged);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let csv = std::fs::read_to_string(merged.join("summary.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == "demo_mass_g_mean")
+        .unwrap();
+    let first = lines.next().unwrap();
+    assert_eq!(
+        first.split(',').nth(k).unwrap().parse::<f64>().unwrap(),
+        demo_g
+    );
 }
