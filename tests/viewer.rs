@@ -14,7 +14,7 @@ use rerun::external::re_sdk_types::blueprint::archetypes::{
     EyeControls3D, TimePanelBlueprint, ViewBlueprint, ViewContents,
 };
 use rerun::log::{Chunk, LogMsg};
-use rerun::{Boxes3D, Clear, ComponentIdentifier, Points3D, Scalars};
+use rerun::{Boxes3D, Capsules3D, Clear, ComponentIdentifier, Scalars};
 
 use crate::util::{psps, reduced_scene, tmp};
 
@@ -207,7 +207,8 @@ fn run_rrd_carries_the_default_blueprint_and_one_attempt_on_show_at_a_time() {
     assert!(floor.iter().all(|h| h[0] < 1.0 && h[1] < 1.0), "{floor:?}");
 
     // the demo, then candidate 0, end to end; each cleared before the next starts
-    let pos = Points3D::descriptor_positions().component;
+    // the bundled rice: clumps, drawn as capsules
+    let pos = Capsules3D::descriptor_translations().component;
     let clear = Clear::descriptor_is_recursive().component;
     let demo = search_times(&rrd.rec, "/attempt/demo/particles", pos);
     let cand = search_times(&rrd.rec, "/attempt/0/particles", pos);

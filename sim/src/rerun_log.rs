@@ -27,7 +27,6 @@ use rerun::{
 use crate::rice::config::SceneConfig;
 use crate::rice::geometry::{Piece, SceneGeometry};
 use crate::rice::record::RegionMasses;
-use crate::rice::regions::Region;
 use crate::rice::rollout::{KinPart, RolloutFrame, RolloutObserver, RolloutStart};
 
 mod blueprint;
@@ -330,15 +329,14 @@ impl<'a> RolloutLogger<'a> {
         self.errors
     }
 
-    /// Logs one frame at sim time `t` (s).
-    #[allow(clippy::too_many_arguments)]
+    /// Logs one frame at sim time `t` (s): the parts' poses, the grains
+    /// (`grains`: Points3D of spheres or Capsules3D of clumps, see
+    /// [`grains_of`]) and the masses.
     pub(crate) fn frame(
         &mut self,
         t: f64,
         poses: &[Isometry3<f64>],
-        grains: &[[f32; 3]],
-        regions: &[Region],
-        radius: f32,
+        grains: &dyn AsComponents,
         masses: &RegionMasses,
         scale_g: f64,
         bowl: &[f32; 3],
@@ -352,13 +350,7 @@ impl<'a> RolloutLogger<'a> {
             );
             self.check(r);
         }
-        let colors: Vec<Color> = regions.iter().map(|r| rgb(r.color())).collect();
-        let r = rec.log(
-            format!("{}/particles", self.prefix),
-            &Points3D::new(grains.iter().copied())
-                .with_radii([radius])
-                .with_colors(colors),
-        );
+        let r = rec.log(format!("{}/particles", self.prefix), grains);
         self.check(r);
         self.path_pts.push(*bowl);
         if self.frames.is_multiple_of(15) {
@@ -453,6 +445,48 @@ impl<'a> RerunObserver<'a> {
     }
 }
 
+/// The grains of a frame, coloured by region: spheres as `Points3D` of
+/// their radius; clumps (balls of radius r in a row along their body's X
+/// axis) as `Capsules3D` of that radius between the outer balls' centres,
+/// so that each grain is drawn in its shape and orientation.
+pub fn grains_of(f: &RolloutFrame<'_>) -> Box<dyn AsComponents> {
+    let (pos, reg) = f.live_grains();
+    let colors: Vec<Color> = reg.iter().map(|r| rgb(r.color())).collect();
+    if f.half_axis <= 0.0 {
+        return Box::new(
+            Points3D::new(pos)
+                .with_radii([f.radius])
+                .with_colors(colors),
+        );
+    }
+    let h = f.half_axis;
+    let rot = f.live_rotations();
+    // rerun's capsule runs along +Z from its origin: turn +Z onto the
+    // clump's X axis (a quarter turn about Y), start at its -X end
+    let (s, c) = std::f32::consts::FRAC_PI_4.sin_cos();
+    let to_x = rapier3d::na::UnitQuaternion::from_quaternion(rapier3d::na::Quaternion::new(
+        c, 0.0, s, 0.0,
+    ));
+    let mut starts = Vec::with_capacity(pos.len());
+    let mut quats = Vec::with_capacity(pos.len());
+    for (p, q) in pos.iter().zip(&rot) {
+        let body = rapier3d::na::UnitQuaternion::from_quaternion(rapier3d::na::Quaternion::new(
+            q[3], q[0], q[1], q[2],
+        ));
+        let axis = body * Vector3::x();
+        starts.push([p[0] - h * axis.x, p[1] - h * axis.y, p[2] - h * axis.z]);
+        let t = body * to_x;
+        quats.push(Quaternion::from_xyzw([t.i, t.j, t.k, t.w]));
+    }
+    let n = starts.len();
+    Box::new(
+        Capsules3D::from_lengths_and_radii(vec![2.0 * h; n], vec![f.radius; n])
+            .with_translations(starts)
+            .with_quaternions(quats)
+            .with_colors(colors),
+    )
+}
+
 impl RolloutObserver for RerunObserver<'_> {
     fn start(&mut self, s: &RolloutStart<'_>) {
         if let Some(rec) = self.rec {
@@ -469,10 +503,8 @@ impl RolloutObserver for RerunObserver<'_> {
 
     fn frame(&mut self, f: &RolloutFrame<'_>) {
         if let Some(l) = self.logger.as_mut() {
-            let (pos, reg) = f.live_grains();
-            l.frame(
-                f.t, f.poses, &pos, &reg, f.radius, f.masses, f.scale_g, &f.bowl,
-            );
+            let grains = grains_of(f);
+            l.frame(f.t, f.poses, grains.as_ref(), f.masses, f.scale_g, &f.bowl);
         }
     }
 

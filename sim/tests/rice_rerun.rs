@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use psps_sim::rice::{RiceScene, RolloutOptions, SceneConfig, SpoonPath};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
-use rerun::{Points3D, Scalars};
+use rerun::{Capsules3D, Points3D, Scalars};
 
 fn scene_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml")
@@ -25,6 +25,9 @@ fn chunks(path: &Path) -> Vec<Chunk> {
     }
     out
 }
+
+/// A frame of capsules: its sim time, their starts and rotations (x, y, z, w).
+type CapsuleFrame = (i64, Vec<[f32; 3]>, Vec<[f32; 4]>);
 
 #[test]
 fn rollout_rrd_decodes_with_entities_and_rows() {
@@ -58,6 +61,7 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
     let chunks = chunks(&file);
     let mut rows: BTreeMap<String, usize> = BTreeMap::new();
     let mut point_rows = 0;
+    let mut first_frame: Option<CapsuleFrame> = None;
     let mut target_vals = Vec::new();
     let clear = rerun::Clear::descriptor_is_recursive().component;
     let mut entities = std::collections::BTreeSet::new();
@@ -69,9 +73,45 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
             *rows.entry(c.entity_path().to_string()).or_default() += c.num_rows();
         }
         if c.entity_path() == &"attempt/a1/particles".into() {
-            for s in c.iter_slices::<[f32; 3]>(Points3D::descriptor_positions().component) {
+            // the bundled rice: clumps, drawn as capsules (their start, their axis +Z turned
+            // onto the clump's), no points
+            assert_eq!(
+                c.iter_slices::<[f32; 3]>(Points3D::descriptor_positions().component)
+                    .count(),
+                0
+            );
+            let quats: Vec<usize> = c
+                .iter_slices::<[f32; 4]>(Capsules3D::descriptor_quaternions().component)
+                .map(|s| s.len())
+                .collect();
+            let times: Vec<i64> = c
+                .iter_component_indices(
+                    "sim_time".into(),
+                    Capsules3D::descriptor_translations().component,
+                )
+                .map(|(t, _)| t.as_i64())
+                .collect();
+            let rots: Vec<Vec<[f32; 4]>> = c
+                .iter_slices::<[f32; 4]>(Capsules3D::descriptor_quaternions().component)
+                .map(|s| s.to_vec())
+                .collect();
+            for (k, s) in c
+                .iter_slices::<[f32; 3]>(Capsules3D::descriptor_translations().component)
+                .enumerate()
+            {
                 assert!(!s.is_empty() && s.len() <= 400);
+                assert_eq!(quats.get(k), Some(&s.len()), "a rotation per capsule");
                 point_rows += 1;
+                if first_frame
+                    .as_ref()
+                    .is_none_or(|f: &(i64, _, _)| times[k] < f.0)
+                {
+                    first_frame = Some((times[k], s.to_vec(), rots[k].clone()));
+                }
+            }
+            for s in c.iter_slices::<f32>(Capsules3D::descriptor_lengths().component) {
+                // three balls of r in a row: 4 r between the outer centres
+                assert!(s.iter().all(|l| (l - 4.0 * 0.00312).abs() < 1e-7), "{s:?}");
             }
         }
         if frame && c.entity_path() == &"attempt/a1/mass_g/target".into() {
@@ -108,6 +148,23 @@ fn rollout_rrd_decodes_with_entities_and_rows() {
         assert!(entities.contains(&format!("/attempt/{a}/spoon_path")));
     }
     assert_eq!(point_rows, n);
+    // The first frame's capsules are the settled clumps (asleep before the spoon reaches them):
+    // each capsule's middle, its start plus half its length along its rotated +Z, is the clump's
+    // centre.
+    let (_, starts, rots) = first_frame.expect("capsules");
+    let centres = settled.grain_positions();
+    assert_eq!(starts.len(), centres.len());
+    let l = 4.0 * 0.00312f32;
+    for ((s, q), c) in starts.iter().zip(&rots).zip(&centres) {
+        let q = rapier3d::na::UnitQuaternion::from_quaternion(rapier3d::na::Quaternion::new(
+            q[3], q[0], q[1], q[2],
+        ));
+        let z = q * rapier3d::na::Vector3::z();
+        for k in 0..3 {
+            let mid = s[k] + 0.5 * l * z[k];
+            assert!((mid as f64 - c[k]).abs() < 1e-5, "{mid} vs {}", c[k]);
+        }
+    }
     let logged: Vec<f64> = records[0]
         .samples
         .masses

@@ -96,8 +96,11 @@ pub struct RolloutFrame<'a> {
     pub scale_g: f64,
     /// The spoon bowl's centre (world, m).
     pub bowl: [f32; 3],
-    /// Grain radius (m).
+    /// Grain radius (m); a clump's ball radius.
     pub radius: f32,
+    /// Half the distance between a clump's outer ball centres (m): its balls
+    /// lie on its body's X axis within this of its centre; 0 for a sphere.
+    pub half_axis: f32,
     regions: &'a [Region],
     world: &'a PhysicsWorld,
     grains: &'a Grains,
@@ -117,6 +120,22 @@ impl RolloutFrame<'_> {
             .collect();
         let reg = live.map(|i| self.regions[i]).collect();
         (pos, reg)
+    }
+
+    /// The rotations (x, y, z, w) of the grains still in the world, in the
+    /// order of [`RolloutFrame::live_grains`]: a clump's axis is its
+    /// rotation's X axis. The identity for a sphere.
+    pub fn live_rotations(&self) -> Vec<[f32; 4]> {
+        (0..self.grains.len())
+            .filter(|i| !self.grains.lost[*i])
+            .map(|i| match (self.half_axis > 0.0, self.grains.bodies[i]) {
+                (true, Some(h)) => {
+                    let q = self.world.bodies[h].rotation();
+                    [q.x, q.y, q.z, q.w]
+                }
+                _ => [0.0, 0.0, 0.0, 1.0],
+            })
+            .collect()
     }
 }
 
@@ -644,6 +663,10 @@ impl<'s> Run<'s> {
             scale_g: scale,
             bowl: bowl_of(&spoon_pose, geom),
             radius: self.cfg.food().radius as f32,
+            half_axis: {
+                let f = self.cfg.food();
+                (f.shape.bounding_radius(f.radius) - f.radius) as f32
+            },
             regions: &self.regions,
             world: &self.w,
             grains: &self.grains,
