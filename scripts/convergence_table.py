@@ -80,6 +80,7 @@ def main(out):
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:
-        print(__doc__.strip().splitlines()[-3], file=sys.stderr)
+        print("usage: python3 scripts/convergence_table.py OUT_DIR  (the --out folder of "
+              "`psps sweep --grid scenes/sweeps/convergence.toml`)", file=sys.stderr)
         sys.exit(2)
     sys.exit(main(sys.argv[1]))
