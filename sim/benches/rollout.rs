@@ -202,11 +202,9 @@ fn main() {
     if let Some(v) = arg("--margin") {
         cfg.freeze.robot_margin = v.parse().unwrap();
     }
-    let spheres = cfg.food().shape == psps_sim::rice::config::GrainShape::Sphere;
     let freezes: Vec<bool> = match arg("--freeze") {
         Some(v) => vec![v == "on"],
-        None if spheres => vec![false, true],
-        // freezing works on spheres only
+        None if cfg.food().shape.can_freeze() => vec![false, true],
         None => vec![false],
     };
     let full = RiceScene::from_config(cfg.clone(), &scene_path);
@@ -346,8 +344,7 @@ fn bias_check(scene_path: &Path, cfg: &SceneConfig, seeds: u64) {
             ("60Hz", slow, false),
             ("240Hz/4it", reference, false),
         ];
-        // freezing works on spheres only
-        if cfg.food().shape != psps_sim::rice::config::GrainShape::Sphere {
+        if !cfg.food().shape.can_freeze() {
             v.retain(|x| !x.2);
         }
         v

@@ -463,10 +463,10 @@ pub fn grains_of(f: &RolloutFrame<'_>) -> Box<dyn AsComponents> {
     let rot = f.live_rotations();
     // rerun's capsule runs along +Z from its origin: turn +Z onto the
     // clump's X axis (a quarter turn about Y), start at its -X end
-    let (s, c) = std::f32::consts::FRAC_PI_4.sin_cos();
-    let to_x = rapier3d::na::UnitQuaternion::from_quaternion(rapier3d::na::Quaternion::new(
-        c, 0.0, s, 0.0,
-    ));
+    let to_x = rapier3d::na::UnitQuaternion::from_axis_angle(
+        &Vector3::y_axis(),
+        std::f32::consts::FRAC_PI_2,
+    );
     let mut starts = Vec::with_capacity(pos.len());
     let mut quats = Vec::with_capacity(pos.len());
     for (p, q) in pos.iter().zip(&rot) {

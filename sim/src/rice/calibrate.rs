@@ -448,7 +448,6 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
     let start = Instant::now();
     let mut cfg = scene.config().clone();
     let src = &scene.geometry().source;
-    let r = cfg.food().radius;
     let grain_v = super::config::grain_volume_m3(cfg.food());
     let cup_v = src.inner_area() * (src.rim_z - src.floor_top_z);
     cfg.particles.count = (0.98 * cup_v / grain_v).floor() as usize;
@@ -462,24 +461,19 @@ pub fn loose_bulk_density(scene: &RiceScene, seed: u64) -> Result<Bulk, SceneErr
     let settled = filled.settle(seed);
     // the grains whose centre stays in the cup, one row per ball
     let (w, grains) = settled.restore();
-    let in_cup: Vec<usize> = (0..grains.len())
-        .filter(|i| !grains.lost[*i])
-        .filter(|i| {
-            let p = convert::to_arr(grains.position(&w, *i));
-            src.contains(&Point3::new(p[0], p[1], p[2]), 0.0)
-        })
-        .collect();
-    let kept: Vec<GrainRow> = (in_cup.iter())
-        .flat_map(|i| ball_rows(&grains, &w, *i, r))
-        .collect();
-    let fill = in_cup.len() as f64 * grain_v / cup_v;
-    let density = scene.config().food().density;
+    let food = scene.config().food();
+    let kept = live_rows(&grains, &w, &GrainMaker::new(food), |p| {
+        src.contains(&Point3::new(p[0], p[1], p[2]), 0.0)
+    });
+    let in_cup = kept.len() / food.shape.balls();
+    let fill = in_cup as f64 * grain_v / cup_v;
+    let density = food.density;
     let poured = settled.report.particles;
     Ok(Bulk {
-        struck_off: poured - in_cup.len(),
-        overflowed: in_cup.len() < poured,
+        struck_off: poured - in_cup,
+        overflowed: in_cup < poured,
         core_fill_fraction: settled.report.fill_fraction,
-        in_cup: in_cup.len(),
+        in_cup,
         fill_fraction: fill,
         bulk_density: fill * density,
         poured,

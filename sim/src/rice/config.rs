@@ -208,6 +208,12 @@ pub enum GrainShape {
 }
 
 impl GrainShape {
+    /// Whether the freeze speed-up can take this grain: freezing removes a
+    /// grain's body and keeps its one collider static, so a sphere only.
+    pub fn can_freeze(self) -> bool {
+        self == GrainShape::Sphere
+    }
+
     /// Number of balls.
     pub fn balls(self) -> usize {
         match self {
@@ -814,7 +820,7 @@ impl SceneConfig {
         let food = self.food();
         let r = food.radius;
         let src = &self.source;
-        if food.shape != GrainShape::Sphere && self.freeze.enabled {
+        if !food.shape.can_freeze() && self.freeze.enabled {
             return Err(bad(
                 "freeze.enabled",
                 format!(

@@ -110,24 +110,27 @@ impl RolloutFrame<'_> {
     /// Centres (m) and regions of the grains still in the world (lost ones
     /// left out), in grain order.
     pub fn live_grains(&self) -> (Vec<[f32; 3]>, Vec<Region>) {
-        let live = (0..self.grains.len()).filter(|i| !self.grains.lost[*i]);
-        let pos = live
-            .clone()
+        let pos = self
+            .live()
             .map(|i| {
                 let p = self.grains.position(self.world, i);
                 [p.x, p.y, p.z]
             })
             .collect();
-        let reg = live.map(|i| self.regions[i]).collect();
+        let reg = self.live().map(|i| self.regions[i]).collect();
         (pos, reg)
+    }
+
+    /// Indices of the grains still in the world.
+    fn live(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.grains.len()).filter(|i| !self.grains.lost[*i])
     }
 
     /// The rotations (x, y, z, w) of the grains still in the world, in the
     /// order of [`RolloutFrame::live_grains`]: a clump's axis is its
     /// rotation's X axis. The identity for a sphere.
     pub fn live_rotations(&self) -> Vec<[f32; 4]> {
-        (0..self.grains.len())
-            .filter(|i| !self.grains.lost[*i])
+        self.live()
             .map(|i| match (self.half_axis > 0.0, self.grains.bodies[i]) {
                 (true, Some(h)) => {
                     let q = self.world.bodies[h].rotation();
@@ -856,9 +859,8 @@ fn run(
 ) -> Result<RolloutRecord, RolloutError> {
     let wall0 = Instant::now();
     let cfg = settled.scene().config();
-    // freezing works on spheres only (the scene refuses it for clumps)
-    let freeze_on = opts.freeze.unwrap_or(cfg.freeze.enabled)
-        && cfg.food().shape == super::config::GrainShape::Sphere;
+    // the scene refuses `freeze.enabled` for clumps; an override cannot force it
+    let freeze_on = opts.freeze.unwrap_or(cfg.freeze.enabled) && cfg.food().shape.can_freeze();
     let (w, grains) = restore(settled, opts, freeze_on);
     let restore_s = wall0.elapsed().as_secs_f64();
     let mut r = Run::set_up(settled, w, grains, driver, opts, freeze_on)?;
