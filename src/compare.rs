@@ -66,8 +66,8 @@ pub struct CompareArgs {
     /// [default: the recorded one, else 0.5].
     #[arg(long, value_name = "F", conflicts_with = "against")]
     pub threshold: Option<f64>,
-    /// rice-serving re-judging: the pile perturbation seed the candidates were shown with
-    /// (as `psps run --seed`; 0 = the settled pile as is) [default: the recorded one, else 0].
+    /// rice-serving re-judging: the pile seed the candidates were shown with (as
+    /// `psps run --seed`; 0 = the scene's settled pile) [default: the recorded one, else 0].
     #[arg(long, value_name = "S", conflicts_with = "against")]
     pub seed: Option<u64>,
 }
@@ -105,8 +105,8 @@ pub fn rejudge_task(name: &str, scene: Scene, overrides: &Overrides) -> Result<T
 
 /// Builds the oracle that re-judges candidates from a task: the 2D
 /// geometric oracle, or the scale oracle (success iff the target bowl gets
-/// the task's threshold x the demo's mass) on the task's settled pile,
-/// perturbed by its seed unless it is 0 (as `psps run --seed`), with the
+/// the task's threshold x the demo's mass) on the pile of the task's seed
+/// (as `psps run --seed`), with the
 /// demo weighed once ([`Rejudge::demo_mass_g`]).
 pub fn build_oracle(task: Task) -> Result<Rejudge> {
     match task {

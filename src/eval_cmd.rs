@@ -21,7 +21,8 @@ pub struct EvalArgs {
     /// The joint trajectory (CSV `t,<joints>` or .json) [default: the scene's demonstration].
     #[arg(long, value_name = "FILE")]
     pub traj: Option<PathBuf>,
-    /// Pile perturbation seed (0 = the settled pile as is).
+    /// Pile seed: 0 = the scene's settled pile, K = pile K (poured from seed K, or pile 0
+    /// perturbed: the scene's `settle.seeds`).
     #[arg(long, default_value_t = 0, value_name = "S")]
     pub seed: u64,
     /// Print the summary as JSON (target_mass_g, spoon_mass_g, source_mass_g, spilled_mass_g,

@@ -57,7 +57,7 @@ pub struct RiceSummary {
     pub particles: usize,
     /// Total grain mass (g).
     pub total_mass_g: f64,
-    /// Seed of the pile perturbation (0: none).
+    /// The pile seed (0: the scene's settled pile).
     pub seed: u64,
     /// Judgements per candidate.
     pub trials: usize,

@@ -626,7 +626,7 @@ fn lenient_on_rice_serving_judges_by_its_fraction() {
 #[test]
 fn myopic_on_rice_serving_judges_the_scoop_and_composes_with_trials() {
     // 2 trials per candidate: the recorded verdict is the trials' quorum,
-    // each trial myopic on its own perturbed pile
+    // each trial myopic on its own pile
     let d = tmp();
     let v = rice_run(
         d.path(),

@@ -47,7 +47,7 @@ pub struct Provenance {
     pub food_preset: Option<FoodConfig>,
     /// The oracle's success threshold, a fraction of the demo's mass (rice-serving).
     pub threshold: Option<f64>,
-    /// The pile perturbation seed (0: the settled pile as is; rice-serving).
+    /// The pile seed (0: the scene's settled pile; rice-serving).
     pub pile_seed: Option<u64>,
 }
 

@@ -4,7 +4,7 @@
 //! weighs the target bowl and answers success when the bowl holds at least
 //! `threshold` times what the demonstration delivered (the paper: 29.8 g
 //! demo, 50%, 14.9 g threshold). The demonstration is rolled out first, once
-//! per pile perturbation seed, and its mass cached.
+//! per pile seed, and its mass cached.
 //!
 //! The weight is the mass of the grains at rest inside the target bowl,
 //! cross-checked against a scale reading (the contact force of the grains on

@@ -89,7 +89,8 @@ unsafe impl Send for KeptOracle {}
 /// `scene`: a name in scenes/ or a scene file; `demo`: a demonstration file instead of the
 /// scene's; `urdf`: your robot description; `physics_rate` (Hz) and `solver_iterations`
 /// override the scene's physics; `food`: a key of the scene's `food_presets`; `seed`: the pile
-/// perturbation seed of the oracle's rollouts (0: the settled pile as is); `threshold`: success
+/// seed of the oracle's rollouts (0: the scene's settled pile; K: pile K, see the scene's
+/// `settle.seeds`); `threshold`: success
 /// iff the target bowl holds at least this fraction of the demo's mass (the paper's 0.5);
 /// `smoother`, `endpoint_weight`: how candidates are made. The pile is settled on first use.
 #[pyclass(module = "psps_bench", frozen)]
@@ -200,7 +201,7 @@ impl RiceServing {
         self.task.threshold()
     }
 
-    /// Pile perturbation seed of the oracle's rollouts (0: none).
+    /// Pile seed of the oracle's rollouts (0: the scene's settled pile).
     #[getter]
     fn seed(&self) -> u64 {
         self.task.seed()
@@ -219,7 +220,7 @@ impl RiceServing {
             .map_err(task_err)
     }
 
-    /// One rollout of `traj` (rad) from the settled pile, perturbed by `seed` (0: as is), the
+    /// One rollout of `traj` (rad) from pile `seed` (0: the scene's settled pile), the
     /// GIL released. A dict: the summary (`target_mass_g`, `spoon_mass_g`, `source_mass_g`,
     /// `spilled_mass_g`, `total_mass_g`, `scale_target_g` in g, `lost_particles`, `sim_time_s`,
     /// `wall_time_s`, `valid`, `invalid_reason`, ...), `timings` (s per phase), `series` (numpy

@@ -1,12 +1,14 @@
 //! Same settled pile, same path, same seed: bit-identical final positions,
 //! masses and departures, run after run and on another thread (rapier's
-//! enhanced determinism, serial pipeline). A different perturbation seed
+//! enhanced determinism, serial pipeline). A pile seed is the pile poured
+//! from that seed (the default `settle.seeds = "pour"`); a different seed
 //! gives a different result.
 
 use std::path::{Path, PathBuf};
 
 use psps_sim::rice::{
-    rollout_spoon_path, RiceScene, RolloutOptions, RolloutRecord, SceneConfig, SpoonPath,
+    rollout_spoon_path, PileSeeds, RiceScene, RolloutOptions, RolloutRecord, SceneConfig,
+    SettledScene, SpoonPath,
 };
 
 fn scene_path() -> PathBuf {
@@ -67,6 +69,10 @@ fn same_seed_same_bits_across_runs_and_threads() {
     let a = rollout_spoon_path(&s1, &spath, &opts).unwrap();
     let b = rollout_spoon_path(&s2, &spath, &opts).unwrap();
     same(&a, &b);
+    // pile 5 is the pile poured from seed 5, not pile 11 disturbed
+    let p5 = scene.settle(5);
+    let e = rollout_spoon_path(&p5, &spath, &RolloutOptions::default()).unwrap();
+    same(&a, &e);
     let c = std::thread::scope(|sc| {
         sc.spawn(|| rollout_spoon_path(&s1, &spath, &opts).unwrap())
             .join()
@@ -82,9 +88,36 @@ fn same_seed_same_bits_across_runs_and_threads() {
         },
     )
     .unwrap();
-    assert_ne!(bits(&a), bits(&d), "the perturbation seed changed nothing");
+    assert_ne!(bits(&a), bits(&d), "the pile seed changed nothing");
     eprintln!(
         "seed 5: target {:.2} g, seed 6: target {:.2} g",
         a.final_state.masses.target_g, d.final_state.masses.target_g
     );
+}
+
+/// `settle.seeds = "perturb"` (the sphere scene's): pile K is pile 0
+/// jittered by draws from K and re-settled, the same bits every time, and
+/// not pile K poured.
+#[test]
+fn a_perturbed_pile_is_its_seed_s_own_and_repeatable() {
+    let path = scene_path();
+    let mut cfg = SceneConfig::from_file(&path).unwrap();
+    cfg.settle.cap_time = 1.5;
+    cfg.particles.fill_mass_g = None;
+    cfg.particles.count = 500;
+    let poured = RiceScene::spoon_only(cfg.clone(), &path).unwrap().settle(0);
+    cfg.settle.seeds = PileSeeds::Perturb;
+    let scene = RiceScene::spoon_only(cfg, &path).unwrap();
+    let s = scene.settle(0);
+    let spath = SpoonPath::scoop_and_dump(&s);
+    let seeded = |s: &SettledScene, k| {
+        let o = RolloutOptions {
+            perturb_seed: Some(k),
+            ..Default::default()
+        };
+        rollout_spoon_path(s, &spath, &o).unwrap()
+    };
+    let a = seeded(&s, 3);
+    same(&a, &seeded(&s, 3));
+    assert_ne!(bits(&a), bits(&seeded(&poured, 3)), "perturb poured pile 3");
 }

@@ -144,8 +144,9 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1, value_name = "K")]
     pub trials: usize,
 
-    /// rice-serving: seed of the pile perturbation (0 = the settled pile as is); with --trials,
-    /// the base of the trial seeds Both scenes: the seed of a simulated teacher's draws
+    /// rice-serving: the pile seed (0 = the scene's settled pile; K: pile K, poured from seed K
+    /// or pile 0 perturbed, as the scene's `settle.seeds` says); with --trials, the base of the
+    /// trial seeds. Both scenes: the seed of a simulated teacher's draws
     /// [default: 0; with --teacher replay:FILE, the recorded one].
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,

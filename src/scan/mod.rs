@@ -1,6 +1,6 @@
 //! `psps scan`: the ground truth of a setup, as the paper's extra runs (the
 //! orange points of Fig. 5). It rolls out the candidate at each delta of a
-//! grid on K seeds (pile perturbations on rice-serving, fresh hand-drawn
+//! grid on K seeds (piles on rice-serving, fresh hand-drawn
 //! demonstrations on feeding-2d), judges each with the scene's noise-free
 //! oracle, and estimates the threshold delta* where the mean delivered mass
 //! crosses `threshold x` the demonstration's ([`stats`]).
@@ -51,7 +51,7 @@ pub struct ScanArgs {
     /// [default: 0.02..0.2:0.005 on rice-serving, 2..60:2 on feeding-2d]
     #[arg(long, value_name = "A..B:STEP|LIST", allow_hyphen_values = true)]
     pub deltas: Option<String>,
-    /// Seeds 0 to K-1: pile perturbations (rice-serving; 0 = the settled pile as is) or
+    /// Seeds 0 to K-1: piles (rice-serving; 0 = the scene's settled pile) or
     /// hand-drawn demonstrations (feeding-2d), as the sweep's seeds.
     #[arg(long, default_value_t = 4, value_name = "K")]
     pub seeds: u64,
@@ -92,7 +92,7 @@ pub enum Setup {
         /// The setup's key.
         key: String,
     },
-    /// rice-serving: the scene's demonstration, per seed a perturbed pile,
+    /// rice-serving: the scene's demonstration, per seed a pile,
     /// the scale oracle.
     Rice {
         /// The scene file.

@@ -19,7 +19,7 @@ pub struct ScanJob {
     pub setup: String,
     /// The candidate's delta (rad or px).
     pub delta: f64,
-    /// Pile perturbation (rice-serving) or demonstration (feeding-2d) seed.
+    /// Pile (rice-serving) or demonstration (feeding-2d) seed.
     pub seed: u64,
 }
 

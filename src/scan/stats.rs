@@ -8,7 +8,7 @@
 //! delivered (rice-serving) or its verdict as 1/0 (feeding-2d), and per seed
 //! a reference (the demonstration's grams on that pile; 1 on feeding-2d, so
 //! the threshold 0.5 is a success rate of one half). The seeds are the unit
-//! of resampling: one pile perturbation is shared by every delta, so a
+//! of resampling: one pile is shared by every delta, so a
 //! bootstrap draw takes whole seeds (all their deltas and their reference).
 
 use serde::Serialize;
@@ -18,7 +18,7 @@ use serde::Serialize;
 pub struct ScanTable {
     /// The deltas, strictly increasing (rad or px).
     pub deltas: Vec<f64>,
-    /// The seeds (pile perturbations, or 2D demonstrations).
+    /// The seeds (piles, or 2D demonstrations).
     pub seeds: Vec<u64>,
     /// One row per seed, one value per delta (g, or 1/0 for a verdict).
     pub values: Vec<Vec<f64>>,

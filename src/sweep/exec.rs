@@ -1,7 +1,6 @@
 //! The sweep's executor over the bench's real tasks: feeding-2d (a fresh
 //! hand-drawn demonstration per seed, the geometric oracle) and rice-serving
-//! (the bundled demonstration, the pile perturbed by the seed, the scale
-//! oracle).
+//! (the bundled demonstration, the pile of the seed, the scale oracle).
 
 use psps::{DistanceConfig, Feedback, Schedule, SearchConfig, SearchOutcome, Trajectory};
 use std::collections::BTreeMap;
@@ -211,7 +210,7 @@ pub fn rice_provenance(
 
 /// The demonstration and the scale oracle of a headless rice-serving job
 /// (a scan's rollout) on the scene file `path`: the task's demo, its pile
-/// settled once per process and perturbed by `seed` (0: as settled), the
+/// of `seed` (0: the settled pile; each settled once per process), the
 /// demo's mass on it already measured.
 pub fn rice_oracle(
     path: &std::path::Path,
@@ -232,8 +231,8 @@ pub fn rice_oracle(
     Ok((task.demo().clone(), oracle))
 }
 
-/// One sweep run on a rice-serving task (its demonstration, its pile
-/// perturbed by its seed, its scale oracle, the run's teacher over it).
+/// One sweep run on a rice-serving task (its demonstration, the pile of its
+/// seed, its scale oracle, the run's teacher over it).
 fn rice_run(
     task: &RiceTask,
     spec: &RunSpec,

@@ -181,7 +181,7 @@ pub struct RunSpec {
     /// the ids of grids without a teacher axis.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub teacher: Option<String>,
-    /// Seed: a fresh demonstration on feeding-2d, a perturbed pile on rice-serving.
+    /// Seed: a fresh demonstration on feeding-2d, a pile of its own on rice-serving.
     pub seed: u64,
 }
 

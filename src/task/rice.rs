@@ -1,5 +1,5 @@
 //! The rice-serving task: Pepper (the scene's URDF or the user's) holding a
-//! spoon in rapier3d, the pile settled once and shared, the scale oracle.
+//! spoon in rapier3d, each pile settled once and shared, the scale oracle.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -182,8 +182,8 @@ impl RiceTask {
         })
     }
 
-    /// The same task with another pile perturbation seed (0: none), sharing
-    /// the settled pile (settling is the expensive part).
+    /// The same task with another pile seed (0: the scene's settled pile),
+    /// sharing the settled piles (settling is the expensive part).
     pub fn with_seed(&self, seed: u64) -> Self {
         let mut t = self.clone();
         t.seed = seed;
@@ -228,12 +228,14 @@ impl RiceTask {
         self.threshold
     }
 
-    /// The pile perturbation seed (0: the settled pile as is).
+    /// The pile seed (0: the scene's settled pile; K: pile K, poured from
+    /// seed K or pile 0 perturbed, as the scene's `settle.seeds` says).
     pub fn seed(&self) -> u64 {
         self.seed
     }
 
-    /// The perturbation seed of the oracle's rollouts (`None` for seed 0).
+    /// The pile seed of the oracle's rollouts (`None` for seed 0: the settled
+    /// pile itself; see `RolloutOptions::perturb_seed`).
     pub fn perturb_seed(&self) -> Option<u64> {
         (self.seed != 0).then_some(self.seed)
     }
@@ -247,7 +249,8 @@ impl RiceTask {
     }
 
     /// The settled pile (pile seed 0), settled on the first call and shared
-    /// with every clone of the task.
+    /// with every clone of the task; the piles of other seeds are poured from
+    /// it on their first rollout, and shared too.
     pub fn pile(&self) -> Result<Pile, TaskError> {
         let mut slot = self.pile.lock().map_err(|_| TaskError::Internal {
             context: "the settled pile".into(),
@@ -268,7 +271,7 @@ impl RiceTask {
 
     /// The scale oracle on the settled pile: success iff the target bowl
     /// holds at least [`Self::threshold`] x the demo's mass, the rollouts
-    /// perturbed by [`Self::perturb_seed`]. The demonstration is weighed on
+    /// on the pile of [`Self::perturb_seed`]. The demonstration is weighed on
     /// the first judgement (or [`ScaleOracle::demo_mass_g`]).
     pub fn oracle<'a>(&self) -> Result<ScaleOracle<'a>, TaskError> {
         self.oracle_on(self.pile()?.settled)

@@ -62,8 +62,8 @@ pub struct Overrides {
     /// rice-serving: success iff the target bowl holds at least this
     /// fraction of the demo's mass (in (0, 1]; default 0.5, `--threshold`).
     pub threshold: Option<f64>,
-    /// rice-serving: the pile perturbation seed (0, the default: the settled
-    /// pile as is; `--seed`).
+    /// rice-serving: the pile seed (0, the default: the scene's settled pile;
+    /// K: pile K, see the scene's `settle.seeds`; `--seed`).
     pub seed: Option<u64>,
 }
 

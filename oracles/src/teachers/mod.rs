@@ -246,7 +246,7 @@ pub fn draw_normal(seed: u64, iteration: usize) -> f64 {
 /// [`Teacher::judge`] draws from `(seed, iteration)`;
 /// [`Teacher::judge_seeded`] passes its seed to the oracle and draws from
 /// `(that seed, iteration)`: wrapped in [`psps::RepeatedTrials`], each trial
-/// gets its own pile perturbation and its own draw. The verdict keeps the
+/// gets its own pile and its own draw. The verdict keeps the
 /// oracle's measurements and adds [`keys::ORACLE_SUCCESS`] and the model's
 /// own ([`keys::TEACHER_THRESHOLD_G`], [`keys::TEACHER_P_SUCCESS`],
 /// [`keys::TEACHER_FLIPPED`]); its reason says what the model did. A verdict

@@ -386,10 +386,41 @@ pub struct SettleConfig {
     pub cap_time: f64,
     /// Most time for the initial pour to come to rest (s).
     pub pour_cap_time: f64,
-    /// How long the jittered pile re-settles for a perturbed rollout (s).
+    /// What a pile seed K > 0 is [default: `"pour"`].
+    #[serde(default)]
+    pub seeds: PileSeeds,
+    /// `seeds = "perturb"`: how long the jittered pile re-settles (s).
+    #[serde(default = "default_perturb_time")]
     pub perturb_time: f64,
-    /// Position jitter of a perturbed rollout, as a fraction of the radius.
+    /// `seeds = "perturb"`: position jitter, as a fraction of the radius.
+    #[serde(default = "default_perturb_jitter")]
     pub perturb_jitter: f64,
+}
+
+fn default_perturb_time() -> f64 {
+    0.3
+}
+
+fn default_perturb_jitter() -> f64 {
+    0.1
+}
+
+/// What a pile seed K > 0 (`psps run --seed K`, a sweep's or a scan's
+/// seeds, a teacher's trials) starts the rollouts from; seed 0 is the
+/// scene's settled pile either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PileSeeds {
+    /// A pile of its own, poured from seed K as pile 0 is from 0 (the
+    /// rain's drop points, or the grid's jitter): the piles are independent
+    /// draws of one pour. Poured on first use, once per process.
+    #[default]
+    Pour,
+    /// Pile 0 with its grains jittered by `perturb_jitter` radii (drawn
+    /// from K) and re-settled for `perturb_time` s: cheaper, but such piles
+    /// are near copies of one another (the bundled demo on the clumps: 34.2
+    /// to 34.7 g on perturbed piles 1-3, 31.6 to 36.4 g on poured piles 1-4).
+    Perturb,
 }
 
 /// Freezing grains far from the robot: a frozen grain's body is removed and

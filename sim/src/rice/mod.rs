@@ -23,7 +23,7 @@ pub mod rollout;
 pub mod spoon;
 pub mod world;
 
-pub use config::{FoodConfig, SceneConfig, SceneError};
+pub use config::{FoodConfig, PileSeeds, SceneConfig, SceneError};
 pub use record::{RegionMasses, RolloutRecord, RolloutSummary};
 pub use regions::Region;
 pub use rollout::{

@@ -12,6 +12,7 @@ use rapier3d::prelude::*;
 
 pub use super::drive::{KinPart, RolloutError};
 
+use super::config::PileSeeds;
 use super::drive::Driver;
 use super::geometry::{Piece, StaticPart};
 use super::particles::{untag, Grains, TAG_KINEMATIC, TAG_PARTICLE};
@@ -29,8 +30,10 @@ use crate::convert;
 pub struct RolloutOptions {
     /// Label of the attempt (rerun entity paths `attempt/<label>/...`).
     pub attempt: String,
-    /// Perturbation seed: `Some(s)` jitters the settled grains (drawn from
-    /// `s`) and re-settles them briefly; `None` starts from the snapshot.
+    /// Pile seed: `Some(s)` starts from pile `s` instead (the scene's
+    /// `settle.seeds`: a pile poured from `s`, or the settled grains
+    /// jittered by draws from `s` and re-settled briefly); `None` starts
+    /// from the snapshot.
     pub perturb_seed: Option<u64>,
     /// Record sampling rate (Hz); `None`: the scene's.
     pub record_rate_hz: Option<f64>,
@@ -271,18 +274,17 @@ fn grow(a: &Aabb, m: f32) -> Aabb {
     Aabb::new(a.mins - Vector::splat(m), a.maxs + Vector::splat(m))
 }
 
-/// Restores the settled pile into a fresh world: jittered and briefly
-/// re-settled for a perturbed rollout, then all frozen or all thawed.
+/// Restores pile `seed` into a fresh world (`None`: the settled pile; see
+/// [`RolloutOptions::perturb_seed`]), then all frozen or all thawed.
 #[allow(clippy::needless_range_loop)] // grains are indexed across parallel arrays
-fn restore(
-    settled: &SettledScene,
-    opts: &RolloutOptions,
-    freeze_on: bool,
-) -> (PhysicsWorld, Grains) {
+fn restore(settled: &SettledScene, seed: Option<u64>, freeze_on: bool) -> (PhysicsWorld, Grains) {
     let cfg = settled.scene().config();
+    if let (Some(s), PileSeeds::Pour) = (seed, cfg.settle.seeds) {
+        return settled.with_seed(s, |pile| restore(pile, None, freeze_on));
+    }
     let act = Grains::activation(&cfg.physics);
     let (mut w, mut grains) = settled.restore();
-    if let Some(seed) = opts.perturb_seed {
+    if let Some(seed) = seed {
         grains.thaw_all(&mut w, &act);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let j = cfg.settle.perturb_jitter * cfg.food().radius;
@@ -823,7 +825,7 @@ pub fn plain_rapier_wall_s(
             &mut robot_driver
         }
     };
-    let (mut w, _) = restore(settled, &RolloutOptions::default(), false);
+    let (mut w, _) = restore(settled, None, false);
     let parts = driver.parts();
     let mut poses = Vec::with_capacity(parts.len());
     let (t0, t_end) = (driver.t0(), driver.t_end());
@@ -861,7 +863,7 @@ fn run(
     let cfg = settled.scene().config();
     // the scene refuses `freeze.enabled` for clumps; an override cannot force it
     let freeze_on = opts.freeze.unwrap_or(cfg.freeze.enabled) && cfg.food().shape.can_freeze();
-    let (w, grains) = restore(settled, opts, freeze_on);
+    let (w, grains) = restore(settled, opts.perturb_seed, freeze_on);
     let restore_s = wall0.elapsed().as_secs_f64();
     let mut r = Run::set_up(settled, w, grains, driver, opts, freeze_on)?;
     r.timings.restore_s = restore_s;

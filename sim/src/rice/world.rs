@@ -1,8 +1,9 @@
 //! Building the rapier world from a scene, pouring and settling the grains
 //! once, and the settled snapshot every rollout starts from.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
@@ -99,6 +100,9 @@ pub struct SettledScene {
     pub(crate) statics: Vec<(ColliderHandle, StaticPart)>,
     /// How the pour went.
     pub report: SettleReport,
+    /// The piles of other seeds ([`SettledScene::with_seed`]), poured on
+    /// first use and shared by every clone.
+    others: Arc<Mutex<BTreeMap<u64, Arc<OnceLock<SettledScene>>>>>,
 }
 
 impl RiceScene {
@@ -390,11 +394,27 @@ impl RiceScene {
             grains,
             statics,
             report,
+            others: Arc::default(),
         }
     }
 }
 
 impl SettledScene {
+    /// `f` of the pile poured from `seed` in this pile's scene: this pile
+    /// if it is that seed's, else a pile poured on the first call for the
+    /// seed and kept by every clone of this one (threads asking for
+    /// different seeds pour them side by side).
+    pub fn with_seed<R>(&self, seed: u64, f: impl FnOnce(&SettledScene) -> R) -> R {
+        if seed == self.report.seed {
+            return f(self);
+        }
+        let cell = {
+            let mut m = self.others.lock().unwrap_or_else(|e| e.into_inner());
+            m.entry(seed).or_default().clone()
+        };
+        f(cell.get_or_init(|| self.scene.settle(seed)))
+    }
+
     /// The scene this pile belongs to.
     pub fn scene(&self) -> &RiceScene {
         &self.scene
