@@ -73,6 +73,11 @@ fn same_seed_same_bits_across_runs_and_threads() {
     let p5 = scene.settle(5);
     let e = rollout_spoon_path(&p5, &spath, &RolloutOptions::default()).unwrap();
     same(&a, &e);
+    assert_eq!(
+        (a.pile_seed, a.perturb_seed),
+        (5, None),
+        "the record names pile 5"
+    );
     let c = std::thread::scope(|sc| {
         sc.spawn(|| rollout_spoon_path(&s1, &spath, &opts).unwrap())
             .join()
@@ -119,5 +124,6 @@ fn a_perturbed_pile_is_its_seed_s_own_and_repeatable() {
     };
     let a = seeded(&s, 3);
     same(&a, &seeded(&s, 3));
+    assert_eq!((a.pile_seed, a.perturb_seed), (0, Some(3)));
     assert_ne!(bits(&a), bits(&seeded(&poured, 3)), "perturb poured pile 3");
 }

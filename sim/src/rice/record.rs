@@ -181,7 +181,8 @@ pub struct FinalState {
 /// Wall time per phase of the rollout (s) and steps.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Timings {
-    /// Restoring the settled state (and perturbing it) (s).
+    /// Restoring the settled state (s); with a pile seed, also pouring that
+    /// pile on its first use in the process, or perturbing pile 0.
     pub restore_s: f64,
     /// Playing the trajectory (s).
     pub trajectory_s: f64,
@@ -204,7 +205,8 @@ pub struct RolloutRecord {
     pub attempt: String,
     /// Seed of the settled pile.
     pub pile_seed: u64,
-    /// Perturbation seed of this rollout (None: the settled state as is).
+    /// The perturbation of pile `pile_seed` this rollout started from
+    /// (`settle.seeds = "perturb"`; None: the pile as settled or poured).
     pub perturb_seed: Option<u64>,
     /// Grains.
     pub particles: usize,

@@ -728,10 +728,18 @@ impl<'s> Run<'s> {
         observer.finish(sim_time_s, &masses);
         let n = grains.len();
         let grain_g = self.settled.scene().grain_mass_g();
+        // a poured pile is its seed's own pile, not a perturbation of this one
+        let (pile_seed, perturb_seed) = match (
+            opts.perturb_seed,
+            self.settled.scene().config().settle.seeds,
+        ) {
+            (Some(k), PileSeeds::Pour) => (k, None),
+            (p, PileSeeds::Pour | PileSeeds::Perturb) => (self.settled.report.seed, p),
+        };
         RolloutRecord {
             attempt: opts.attempt.clone(),
-            pile_seed: self.settled.report.seed,
-            perturb_seed: opts.perturb_seed,
+            pile_seed,
+            perturb_seed,
             particles: n,
             grain_mass_g: grain_g,
             total_mass_g: n as f64 * grain_g,
