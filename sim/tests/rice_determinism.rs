@@ -15,6 +15,16 @@ fn scene_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/rice-serving.toml")
 }
 
+/// The bundled rice (clumps, a rain pile), `count` of them, a short settle cap.
+fn small(count: usize) -> (SceneConfig, PathBuf) {
+    let path = scene_path();
+    let mut cfg = SceneConfig::from_file(&path).unwrap();
+    cfg.settle.cap_time = 1.5;
+    cfg.particles.fill_mass_g = None;
+    cfg.particles.count = count;
+    (cfg, path)
+}
+
 fn bits(r: &RolloutRecord) -> Vec<u32> {
     r.final_positions
         .iter()
@@ -39,12 +49,8 @@ fn same(a: &RolloutRecord, b: &RolloutRecord) {
 
 #[test]
 fn same_seed_same_bits_across_runs_and_threads() {
-    let path = scene_path();
-    let mut cfg = SceneConfig::from_file(&path).unwrap();
-    cfg.settle.cap_time = 1.5;
-    // the bundled rice (clumps, a rain pile), fewer of them: 700 keep the test under a minute
-    cfg.particles.fill_mass_g = None;
-    cfg.particles.count = 700;
+    // 700 keep the test under a minute
+    let (cfg, path) = small(700);
     let scene = RiceScene::spoon_only(cfg, &path).unwrap();
     let s1 = scene.settle(11);
     let s2 = scene.settle(11);
@@ -105,11 +111,7 @@ fn same_seed_same_bits_across_runs_and_threads() {
 /// not pile K poured.
 #[test]
 fn a_perturbed_pile_is_its_seed_s_own_and_repeatable() {
-    let path = scene_path();
-    let mut cfg = SceneConfig::from_file(&path).unwrap();
-    cfg.settle.cap_time = 1.5;
-    cfg.particles.fill_mass_g = None;
-    cfg.particles.count = 500;
+    let (mut cfg, path) = small(500);
     let poured = RiceScene::spoon_only(cfg.clone(), &path).unwrap().settle(0);
     cfg.settle.seeds = PileSeeds::Perturb;
     let scene = RiceScene::spoon_only(cfg, &path).unwrap();

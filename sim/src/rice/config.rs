@@ -423,6 +423,18 @@ pub enum PileSeeds {
     Perturb,
 }
 
+impl PileSeeds {
+    /// The pile a rollout asking for pile seed `seed` starts from, given the
+    /// settled pile `base` it was handed: (the pile's seed, the perturbation
+    /// of it, if any). `None` is `base` as it is.
+    pub fn resolve(self, base: u64, seed: Option<u64>) -> (u64, Option<u64>) {
+        match (self, seed) {
+            (PileSeeds::Pour, Some(k)) => (k, None),
+            (PileSeeds::Pour | PileSeeds::Perturb, p) => (base, p),
+        }
+    }
+}
+
 /// Freezing grains far from the robot: a frozen grain's body is removed and
 /// its collider stays as a static one; it is thawed (a new dynamic body) when
 /// the robot or a moving grain comes near.

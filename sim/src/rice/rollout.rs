@@ -12,7 +12,6 @@ use rapier3d::prelude::*;
 
 pub use super::drive::{KinPart, RolloutError};
 
-use super::config::PileSeeds;
 use super::drive::Driver;
 use super::geometry::{Piece, StaticPart};
 use super::particles::{untag, Grains, TAG_KINEMATIC, TAG_PARTICLE};
@@ -275,16 +274,26 @@ fn grow(a: &Aabb, m: f32) -> Aabb {
 }
 
 /// Restores pile `seed` into a fresh world (`None`: the settled pile; see
-/// [`RolloutOptions::perturb_seed`]), then all frozen or all thawed.
-#[allow(clippy::needless_range_loop)] // grains are indexed across parallel arrays
+/// [`RolloutOptions::perturb_seed`] and [`super::config::PileSeeds::resolve`]), then all
+/// frozen or all thawed.
 fn restore(settled: &SettledScene, seed: Option<u64>, freeze_on: bool) -> (PhysicsWorld, Grains) {
+    let mode = settled.scene().config().settle.seeds;
+    let (pile, perturb) = mode.resolve(settled.report.seed, seed);
+    settled.with_seed(pile, |p| restore_pile(p, perturb, freeze_on))
+}
+
+/// [`restore`] of `settled` itself, jittered by draws from `perturb` and
+/// briefly re-settled if given.
+#[allow(clippy::needless_range_loop)] // grains are indexed across parallel arrays
+fn restore_pile(
+    settled: &SettledScene,
+    perturb: Option<u64>,
+    freeze_on: bool,
+) -> (PhysicsWorld, Grains) {
     let cfg = settled.scene().config();
-    if let (Some(s), PileSeeds::Pour) = (seed, cfg.settle.seeds) {
-        return settled.with_seed(s, |pile| restore(pile, None, freeze_on));
-    }
     let act = Grains::activation(&cfg.physics);
     let (mut w, mut grains) = settled.restore();
-    if let Some(seed) = seed {
+    if let Some(seed) = perturb {
         grains.thaw_all(&mut w, &act);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let j = cfg.settle.perturb_jitter * cfg.food().radius;
@@ -728,14 +737,9 @@ impl<'s> Run<'s> {
         observer.finish(sim_time_s, &masses);
         let n = grains.len();
         let grain_g = self.settled.scene().grain_mass_g();
-        // a poured pile is its seed's own pile, not a perturbation of this one
-        let (pile_seed, perturb_seed) = match (
-            opts.perturb_seed,
-            self.settled.scene().config().settle.seeds,
-        ) {
-            (Some(k), PileSeeds::Pour) => (k, None),
-            (p, PileSeeds::Pour | PileSeeds::Perturb) => (self.settled.report.seed, p),
-        };
+        // the pile the rollout started from, as `restore` chose it
+        let mode = self.settled.scene().config().settle.seeds;
+        let (pile_seed, perturb_seed) = mode.resolve(self.settled.report.seed, opts.perturb_seed);
         RolloutRecord {
             attempt: opts.attempt.clone(),
             pile_seed,
